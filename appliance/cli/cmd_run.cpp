@@ -1,0 +1,14 @@
+/* facekiosk run: not implemented yet (placeholder until its issue lands). */
+#include <cstdio>
+
+#include "appliance/cli/commands.h"
+
+namespace facekiosk::appliance::cli {
+
+int run(int, char **)
+{
+	std::fprintf(stderr, "facekiosk run: not implemented yet\n");
+	return 1;
+}
+
+} /* namespace facekiosk::appliance::cli */

@@ -1,0 +1,8 @@
+# facekiosk_driver: the Kinect only (USB, protocol, streams, motor, record/replay, the emulated device).
+# No vision code, and no include of pipeline/ or appliance/ headers (tests/check_layering.cmake).
+find_package(spdlog REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+
+add_library(facekiosk_driver STATIC log.cpp)
+add_library(facekiosk::driver ALIAS facekiosk_driver)
+target_link_libraries(facekiosk_driver PUBLIC facekiosk_build_flags spdlog::spdlog PRIVATE PkgConfig::LIBUSB)

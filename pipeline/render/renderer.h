@@ -1,0 +1,71 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "pipeline/mesh.h"
+
+namespace facekiosk::pipeline {
+
+/** \brief A pinhole camera: image size in pixels, focal lengths and principal point in pixels, clip planes in metres. */
+struct CameraIntrinsics {
+	int width = 640;
+	int height = 480;
+	float fxPx = 594.2f;
+	float fyPx = 591.0f;
+	float cxPx = 320.0f;
+	float cyPx = 240.0f;
+	float nearM = 0.1f;
+	float farM = 10.0f;
+};
+
+/** \brief One mesh drawn with a model-to-camera transform (column-major 4x4; camera looks down -z, y up). */
+struct DrawItem {
+	int meshId = -1;
+	std::array<float, 16> modelToCamera{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+};
+
+struct RenderParams {
+	CameraIntrinsics camera;
+	std::array<float, 3> backgroundRgb{0.08f, 0.09f, 0.12f};
+	float lightIntensity = 1.0f;
+	bool mirror = false; /* flip horizontally, as a mirror shows the visitor */
+};
+
+/**
+ * \brief Where a render lands. Buffers are borrowed for the call and must hold width*height entries,
+ * top row first. `depthM`, when not null, receives the metric distance along the optical axis of the
+ * nearest surface per pixel, or 0 where nothing was drawn.
+ */
+struct RenderOutput {
+	std::span<uint8_t> rgba;     /* width*height*4 bytes */
+	std::span<float> depthM;     /* optional: width*height floats */
+};
+
+/**
+ * \brief The offscreen renderer interface. The OSMesa backend (render/osmesa_renderer.cpp, the only
+ * file that includes GL/osmesa.h) implements it; an EGL-surfaceless backend can replace it.
+ *
+ * \context A renderer is bound to the thread that created it (GL contexts are per thread).
+ */
+class Renderer
+{
+public:
+	virtual ~Renderer() = default;
+
+	/** \brief Upload a mesh; its topology is fixed afterwards. \return a mesh id >= 0, or -errno */
+	[[nodiscard]] virtual int addMesh(const Mesh &mesh) = 0;
+	/** \brief Replace a mesh's vertex positions (and normals if given), e.g. after blendshape mixing. \return 0 or -errno */
+	[[nodiscard]] virtual int updateVertices(int meshId, std::span<const std::array<float, 3>> positions,
+						 std::span<const std::array<float, 3>> normals) = 0;
+	/** \brief Render the items into `out`. \return 0 or -errno */
+	[[nodiscard]] virtual int render(const RenderParams &params, std::span<const DrawItem> items,
+					 const RenderOutput &out) = 0;
+};
+
+/** \brief Create the default backend (OSMesa, GL 3.3 core on llvmpipe). \return nullptr on failure, logged */
+std::unique_ptr<Renderer> createRenderer(int maxWidth, int maxHeight);
+
+} /* namespace facekiosk::pipeline */
