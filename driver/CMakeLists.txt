@@ -6,3 +6,10 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 add_library(facekiosk_driver STATIC log.cpp)
 add_library(facekiosk::driver ALIAS facekiosk_driver)
 target_link_libraries(facekiosk_driver PUBLIC facekiosk_build_flags spdlog::spdlog PRIVATE PkgConfig::LIBUSB)
+
+# Sub-folders add their sources to facekiosk_driver (target_sources) or define their own executables.
+foreach(sub recording emulator)
+	if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+		add_subdirectory(${sub})
+	endif()
+endforeach()
