@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -32,6 +33,28 @@ struct RecordingEntry {
 	uint32_t timestamp60MHz; /* device timestamp of the frame */
 	std::string fileName;  /* relative to the recording directory */
 };
+
+/**
+ * \brief The calibration a Kinect reports (libfreenect's freenect_registration inputs), as stored in a
+ * recording's device.json. regInfo is in freenect_reg_info order (29 int32, see kRegInfoNames).
+ */
+struct FakenectDeviceInfo {
+	std::array<int32_t, 29> regInfo{};
+	uint16_t padStartLines = 0, padEndLines = 0, padCroppingLines = 0;
+	float dcmosEmitterDistanceCm = 7.5f;
+	float dcmosRcmosDistanceCm = 2.4f;
+	float referenceDistanceMm = 120.0f;
+	float referencePixelSizeMm = 0.1042f;
+	uint16_t constShift = 200;
+};
+
+/** \brief freenect_reg_info field names, in struct order. */
+extern const std::array<const char *, 29> kRegInfoNames;
+
+/** \brief device.json text exactly as fakenect-record writes it (parson pretty print, %1.17g numbers). */
+std::string formatDeviceJson(const FakenectDeviceInfo &info);
+/** \brief Parse device.json (fields missing in the file keep their defaults). \return nullopt if malformed */
+std::optional<FakenectDeviceInfo> parseDeviceJson(const std::string &json);
 
 /** \brief Writes a fakenect recording. \context any single thread */
 class FakenectWriter
