@@ -1,0 +1,221 @@
+/* The OSMesa renderer: metric depth, projection, orientation, mirror, colour. Label render. */
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/render/renderer.h"
+
+namespace facekiosk::pipeline {
+namespace {
+
+/* A square in the plane z = zM (camera frame) of half-size halfM, centred on (xM, yM). */
+Mesh square(float xM, float yM, float zM, float halfM, std::array<float, 3> rgb)
+{
+	Mesh m;
+	m.positions = {{xM - halfM, yM - halfM, zM}, {xM + halfM, yM - halfM, zM},
+		       {xM + halfM, yM + halfM, zM}, {xM - halfM, yM + halfM, zM}};
+	m.normals.assign(4, {0, 0, 1});
+	m.colors.assign(4, rgb);
+	m.triangles = {{0, 1, 2}, {0, 2, 3}};
+	return m;
+}
+
+Mesh sphere(float radiusM, int rings, int segments)
+{
+	Mesh m;
+	for (int r = 0; r <= rings; ++r) {
+		float th = std::numbers::pi_v<float> * r / rings;
+		for (int s = 0; s < segments; ++s) {
+			float ph = 2 * std::numbers::pi_v<float> * s / segments;
+			std::array<float, 3> n{std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)};
+			m.normals.push_back(n);
+			m.positions.push_back({radiusM * n[0], radiusM * n[1], radiusM * n[2]});
+		}
+	}
+	for (int r = 0; r < rings; ++r)
+		for (int s = 0; s < segments; ++s) {
+			uint32_t a = r * segments + s, b = r * segments + (s + 1) % segments;
+			uint32_t c = a + segments, d = b + segments;
+			m.triangles.push_back({a, c, b});
+			m.triangles.push_back({b, c, d});
+		}
+	m.colors.assign(m.positions.size(), {0.8f, 0.5f, 0.4f});
+	return m;
+}
+
+DrawItem at(int id, float tx, float ty, float tz)
+{
+	DrawItem it;
+	it.meshId = id;
+	it.modelToCamera[12] = tx;
+	it.modelToCamera[13] = ty;
+	it.modelToCamera[14] = tz;
+	return it;
+}
+
+struct Frame {
+	explicit Frame(const CameraIntrinsics &c) : rgba(c.width * c.height * 4), depth(c.width * c.height) {}
+	RenderOutput out() { return {rgba, depth}; }
+	std::vector<uint8_t> rgba;
+	std::vector<float> depth;
+};
+
+TEST(OsmesaRenderer, PlaneDepthIsMetricWithinOneMillimetre)
+{
+	auto r = createRenderer(640, 480);
+	ASSERT_NE(r, nullptr);
+	/* A wall filling the view at 1.5 m and a closer square at 0.8 m; Kinect-like intrinsics. */
+	int wall = r->addMesh(square(0, 0, 0, 5.0f, {0.5f, 0.5f, 0.5f}));
+	ASSERT_GE(wall, 0);
+	RenderParams p;
+	for (float zM : {0.5f, 1.5f, 3.7f}) {
+		Frame f(p.camera);
+		DrawItem it = at(wall, 0, 0, -zM);
+		ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+		float maxErr = 0;
+		for (float d : f.depth)
+			maxErr = std::max(maxErr, std::fabs(d - zM));
+		EXPECT_LT(maxErr, 1e-3f) << "at " << zM << " m";
+	}
+}
+
+TEST(OsmesaRenderer, TiltedPlaneDepthFollowsTheGeometry)
+{
+	auto r = createRenderer(640, 480);
+	ASSERT_NE(r, nullptr);
+	/* A plane tilted about the vertical axis: z = -2 + 0.5 x. Per pixel, depth from the ray must match. */
+	Mesh m;
+	m.positions = {{-3, -3, -2 - 1.5f}, {3, -3, -2 + 1.5f}, {3, 3, -2 + 1.5f}, {-3, 3, -2 - 1.5f}};
+	m.triangles = {{0, 1, 2}, {0, 2, 3}};
+	int id = r->addMesh(m);
+	ASSERT_GE(id, 0);
+	RenderParams p;
+	Frame f(p.camera);
+	DrawItem it = at(id, 0, 0, 0);
+	ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+	const CameraIntrinsics &c = p.camera;
+	float maxErr = 0;
+	for (int v = 0; v < c.height; v += 7)
+		for (int u = 0; u < c.width; u += 7) {
+			/* Ray X = a Z' with Z' = depth: X = (u - cx)/fx * depth, plane: -depth = -2 + 0.5 X. */
+			float a = (u - c.cxPx) / c.fxPx;
+			float expected = 2.0f / (1.0f + 0.5f * a);
+			maxErr = std::max(maxErr, std::fabs(f.depth[v * c.width + u] - expected));
+		}
+	EXPECT_LT(maxErr, 1e-3f);
+}
+
+TEST(OsmesaRenderer, SphereSilhouetteMatchesProjection)
+{
+	auto r = createRenderer(640, 480);
+	ASSERT_NE(r, nullptr);
+	const float radiusM = 0.1f, distM = 1.0f;
+	int id = r->addMesh(sphere(radiusM, 96, 192));
+	ASSERT_GE(id, 0);
+	RenderParams p;
+	p.camera.cxPx = 300.0f; /* off-centre principal point: the sphere must follow it */
+	p.camera.cyPx = 250.0f;
+	Frame f(p.camera);
+	DrawItem it = at(id, 0.05f, 0.02f, -distM);
+	ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+	const CameraIntrinsics &c = p.camera;
+	double count = 0, su = 0, sv = 0, minDepth = 1e9;
+	for (int v = 0; v < c.height; ++v)
+		for (int u = 0; u < c.width; ++u) {
+			float d = f.depth[v * c.width + u];
+			if (d > 0) {
+				count++;
+				su += u;
+				sv += v;
+				minDepth = std::min<double>(minDepth, d);
+			}
+		}
+	/* The silhouette of a sphere is close to a disc of radius f r / sqrt(d^2 - r^2). */
+	double rpx = c.fxPx * radiusM / std::sqrt(distM * distM - radiusM * radiusM);
+	EXPECT_NEAR(std::sqrt(count / std::numbers::pi), rpx, 0.02 * rpx);
+	/* Centre: u = cx + fx X / Z, v = cy - fy Y / Z (y up, top row first). */
+	EXPECT_NEAR(su / count, c.cxPx + c.fxPx * 0.05 / distM, 1.0);
+	EXPECT_NEAR(sv / count, c.cyPx - c.fyPx * 0.02 / distM, 1.0);
+	EXPECT_NEAR(minDepth, distM - radiusM, 2e-3);
+	/* Lit, not black, and the background colour elsewhere. */
+	size_t centre = (static_cast<size_t>(sv / count) * c.width + static_cast<size_t>(su / count)) * 4;
+	EXPECT_GT(f.rgba[centre], 80);
+	EXPECT_EQ(f.rgba[3], 255);
+	EXPECT_EQ(f.depth[0], 0.0f);
+}
+
+TEST(OsmesaRenderer, TopRowFirstAndMirror)
+{
+	auto r = createRenderer(320, 240);
+	ASSERT_NE(r, nullptr);
+	/* A red square up and to the right of the optical axis. */
+	int id = r->addMesh(square(0.2f, 0.15f, -1.0f, 0.05f, {1, 0, 0}));
+	ASSERT_GE(id, 0);
+	RenderParams p;
+	p.camera = {320, 240, 300, 300, 160, 120, 0.1f, 10.0f};
+	p.backgroundRgb = {0, 0, 1};
+	DrawItem it = at(id, 0, 0, 0);
+	for (bool mirror : {false, true}) {
+		p.mirror = mirror;
+		Frame f(p.camera);
+		ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+		int u = mirror ? 320 - 1 - 220 : 220, v = 120 - 45;
+		const uint8_t *px = &f.rgba[(v * 320 + u) * 4];
+		EXPECT_GT(px[0], 150) << "mirror " << mirror;
+		EXPECT_GT(px[0], px[2] + 100) << "red, not blue";
+		const uint8_t *bgpx = &f.rgba[(v * 320 + (320 - 1 - u)) * 4];
+		EXPECT_GT(bgpx[2], 200) << "background is blue";
+		EXPECT_LT(bgpx[0], 10);
+		EXPECT_NEAR(f.depth[v * 320 + u], 1.0f, 1e-3f);
+	}
+}
+
+TEST(OsmesaRenderer, UpdateVerticesMovesTheMesh)
+{
+	auto r = createRenderer(160, 120);
+	ASSERT_NE(r, nullptr);
+	Mesh m = square(0, 0, -1.0f, 0.2f, {1, 1, 1});
+	int id = r->addMesh(m);
+	ASSERT_GE(id, 0);
+	for (auto &pos : m.positions)
+		pos[2] = -2.0f;
+	ASSERT_EQ(r->updateVertices(id, m.positions, {}), 0);
+	RenderParams p;
+	p.camera = {160, 120, 150, 150, 80, 60, 0.1f, 10.0f};
+	Frame f(p.camera);
+	DrawItem it = at(id, 0, 0, 0);
+	ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+	EXPECT_NEAR(f.depth[60 * 160 + 80], 2.0f, 1e-3f);
+	/* Depth is optional. */
+	RenderOutput colourOnly{f.rgba, {}};
+	EXPECT_EQ(r->render(p, std::span(&it, 1), colourOnly), 0);
+}
+
+TEST(OsmesaRenderer, RejectsBadInput)
+{
+	auto r = createRenderer(64, 48);
+	ASSERT_NE(r, nullptr);
+	Mesh bad = square(0, 0, -1, 0.1f, {1, 1, 1});
+	bad.triangles.push_back({0, 1, 7});
+	EXPECT_LT(r->addMesh(bad), 0);
+	EXPECT_LT(r->addMesh(Mesh{}), 0);
+	int id = r->addMesh(square(0, 0, -1, 0.1f, {1, 1, 1}));
+	ASSERT_GE(id, 0);
+	std::vector<std::array<float, 3>> three(3);
+	EXPECT_LT(r->updateVertices(id, three, {}), 0);
+	EXPECT_LT(r->updateVertices(id + 5, three, {}), 0);
+	RenderParams p;
+	p.camera = {128, 96, 100, 100, 64, 48, 0.1f, 10.0f}; /* larger than the maximum */
+	std::vector<uint8_t> rgba(128 * 96 * 4);
+	DrawItem it = at(id, 0, 0, 0);
+	EXPECT_LT(r->render(p, std::span(&it, 1), {rgba, {}}), 0);
+	p.camera = {64, 48, 50, 50, 32, 24, 0.1f, 10.0f};
+	std::vector<uint8_t> small(10);
+	EXPECT_LT(r->render(p, std::span(&it, 1), {small, {}}), 0);
+	EXPECT_EQ(createRenderer(0, 10), nullptr);
+}
+
+} /* namespace */
+} /* namespace facekiosk::pipeline */
