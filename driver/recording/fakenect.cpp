@@ -91,6 +91,20 @@ private:
 	int fd_;
 };
 
+/* Creates (truncates) `path` holding header + data. */
+int createFile(const char *path, const void *header, size_t headerSize, const void *data, size_t size)
+{
+	Fd fd(::open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+	if (fd.get() < 0)
+		return -errno;
+	int ret = headerSize ? writeAll(fd.get(), header, headerSize) : 0;
+	if (!ret)
+		ret = writeAll(fd.get(), data, size);
+	if (!ret && ::close(fd.release()) < 0)
+		ret = -errno;
+	return ret;
+}
+
 /*
  * Parses a binary PNM header ("P5 640 480 65535\n", comments allowed) and returns the payload offset,
  * or -EPROTO when the magic or geometry is not the expected one.
@@ -306,17 +320,7 @@ struct FakenectWriter::Impl {
 		char path[PATH_MAX];
 		if (std::snprintf(path, sizeof(path), "%s/%s", dir.c_str(), name) >= int(sizeof(path)))
 			return -ENAMETOOLONG;
-		Fd fd(::open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-		if (fd.get() < 0) {
-			int err = -errno;
-			log().error("fakenect: cannot create {}: {}", path, std::strerror(-err));
-			return err;
-		}
-		int ret = headerSize ? writeAll(fd.get(), header, headerSize) : 0;
-		if (!ret)
-			ret = writeAll(fd.get(), data, size);
-		if (!ret && ::close(fd.release()) < 0)
-			ret = -errno;
+		int ret = createFile(path, header, headerSize, data, size);
 		if (!ret) {
 			name[len] = '\n';
 			ret = writeAll(indexFd, name, size_t(len) + 1);
@@ -393,13 +397,10 @@ int FakenectWriter::writeDeviceJson(const std::string &json)
 	char path[PATH_MAX];
 	if (std::snprintf(path, sizeof(path), "%s/device.json", impl_->dir.c_str()) >= int(sizeof(path)))
 		return -ENAMETOOLONG;
-	Fd fd(::open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-	if (fd.get() < 0) {
-		int err = -errno;
-		log().error("fakenect: cannot create {}: {}", path, std::strerror(-err));
-		return err;
-	}
-	return writeAll(fd.get(), json.data(), json.size());
+	int ret = createFile(path, nullptr, 0, json.data(), json.size());
+	if (ret)
+		log().error("fakenect: writing {} failed: {}", path, std::strerror(-ret));
+	return ret;
 }
 
 /* ------------------------------------------------------------------------------------------------ */
