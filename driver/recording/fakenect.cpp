@@ -208,67 +208,61 @@ private:
 	bool first_ = true;
 };
 
-/* The reg_info fields fakenect-record stores, in its order (dx_center, rollout_*, back_comp* are not). */
-constexpr const char *kStoredRegFields[] = {
-	"ax", "bx", "cx", "dx", "ay", "by", "cy", "dy", "dx_start", "dy_start", "dx_beta_start",
-	"dy_beta_start", "dx_beta_inc", "dy_beta_inc", "dxdx_start", "dxdy_start", "dydx_start",
-	"dydy_start", "dxdxdx_start", "dydxdx_start", "dxdxdy_start", "dydxdy_start", "dydydx_start",
-	"dydydy_start",
+/* The reg_info fields fakenect-record stores, in its order; the rest are not saved. */
+struct RegField {
+	const char *name;
+	int32_t RegInfo::*field;
 };
-
-int regIndex(const char *name)
-{
-	for (size_t i = 0; i < kRegInfoNames.size(); i++) {
-		if (std::strcmp(kRegInfoNames[i], name) == 0)
-			return int(i);
-	}
-	return -1;
-}
+constexpr RegField kStoredRegFields[] = {
+	{"ax", &RegInfo::ax}, {"bx", &RegInfo::bx}, {"cx", &RegInfo::cx}, {"dx", &RegInfo::dx},
+	{"ay", &RegInfo::ay}, {"by", &RegInfo::by}, {"cy", &RegInfo::cy}, {"dy", &RegInfo::dy},
+	{"dx_start", &RegInfo::dxStart}, {"dy_start", &RegInfo::dyStart},
+	{"dx_beta_start", &RegInfo::dxBetaStart}, {"dy_beta_start", &RegInfo::dyBetaStart},
+	{"dx_beta_inc", &RegInfo::dxBetaInc}, {"dy_beta_inc", &RegInfo::dyBetaInc},
+	{"dxdx_start", &RegInfo::dxdxStart}, {"dxdy_start", &RegInfo::dxdyStart},
+	{"dydx_start", &RegInfo::dydxStart}, {"dydy_start", &RegInfo::dydyStart},
+	{"dxdxdx_start", &RegInfo::dxdxdxStart}, {"dydxdx_start", &RegInfo::dydxdxStart},
+	{"dxdxdy_start", &RegInfo::dxdxdyStart}, {"dydxdy_start", &RegInfo::dydxdyStart},
+	{"dydydx_start", &RegInfo::dydydxStart}, {"dydydy_start", &RegInfo::dydydyStart},
+};
 
 } /* namespace */
 
-const std::array<const char *, 29> kRegInfoNames = {
-	"dx_center", "ax", "bx", "cx", "dx", "dx_start", "ay", "by", "cy", "dy", "dy_start",
-	"dx_beta_start", "dy_beta_start", "rollout_blank", "rollout_size", "dx_beta_inc", "dy_beta_inc",
-	"dxdx_start", "dxdy_start", "dydx_start", "dydy_start", "dxdxdx_start", "dydxdx_start",
-	"dxdxdy_start", "dydxdy_start", "back_comp1", "dydydx_start", "back_comp2", "dydydy_start",
-};
-
-std::string formatDeviceJson(const FakenectDeviceInfo &info)
+std::string formatDeviceJson(const Calibration &calibration)
 {
 	ParsonWriter w;
 	w.open();
 	w.key("reg_info");
 	w.open();
-	for (const char *name : kStoredRegFields)
-		w.number(name, info.regInfo[size_t(regIndex(name))]);
+	for (const RegField &f : kStoredRegFields)
+		w.number(f.name, calibration.regInfo.*f.field);
 	w.key("pad_info");
 	w.open();
-	w.number("start_lines", info.padStartLines);
-	w.number("end_lines", info.padEndLines);
-	w.number("cropping_lines", info.padCroppingLines);
+	w.number("start_lines", calibration.padInfo.startLines);
+	w.number("end_lines", calibration.padInfo.endLines);
+	w.number("cropping_lines", calibration.padInfo.croppingLines);
 	w.close();
 	w.key("zero_plane_info");
 	w.open();
-	w.number("dcmos_emitter_distance", info.dcmosEmitterDistanceCm);
-	w.number("dcmos_rcmos_distance", info.dcmosRcmosDistanceCm);
-	w.number("reference_distance", info.referenceDistanceMm);
-	w.number("reference_pixel_size", info.referencePixelSizeMm);
+	w.number("dcmos_emitter_distance", calibration.zeroPlane.dcmosEmitterDistCm);
+	w.number("dcmos_rcmos_distance", calibration.zeroPlane.dcmosRcmosDistCm);
+	w.number("reference_distance", calibration.zeroPlane.referenceDistanceMm);
+	w.number("reference_pixel_size", calibration.zeroPlane.referencePixelSizeMm);
 	w.close();
 	w.close();
-	w.number("const_shift", info.constShift);
+	w.number("const_shift", calibration.constShift);
 	w.close();
 	return w.take();
 }
 
-std::optional<FakenectDeviceInfo> parseDeviceJson(const std::string &json)
+std::optional<Calibration> parseDeviceJson(const std::string &json)
 {
 	nlohmann::json doc = nlohmann::json::parse(json, nullptr, false);
 	if (doc.is_discarded() || !doc.is_object()) {
 		log().error("fakenect: device.json is not a JSON object");
 		return std::nullopt;
 	}
-	FakenectDeviceInfo info;
+	Calibration calibration = defaultCalibration();
 	auto number = [](const nlohmann::json &obj, const char *name, auto &field) {
 		auto it = obj.find(name);
 		if (it != obj.end() && it->is_number())
@@ -276,24 +270,24 @@ std::optional<FakenectDeviceInfo> parseDeviceJson(const std::string &json)
 	};
 	auto reg = doc.find("reg_info");
 	if (reg != doc.end() && reg->is_object()) {
-		for (size_t i = 0; i < kRegInfoNames.size(); i++)
-			number(*reg, kRegInfoNames[i], info.regInfo[i]);
+		for (const RegField &f : kStoredRegFields)
+			number(*reg, f.name, calibration.regInfo.*f.field);
 		auto pad = reg->find("pad_info");
 		if (pad != reg->end() && pad->is_object()) {
-			number(*pad, "start_lines", info.padStartLines);
-			number(*pad, "end_lines", info.padEndLines);
-			number(*pad, "cropping_lines", info.padCroppingLines);
+			number(*pad, "start_lines", calibration.padInfo.startLines);
+			number(*pad, "end_lines", calibration.padInfo.endLines);
+			number(*pad, "cropping_lines", calibration.padInfo.croppingLines);
 		}
 		auto zp = reg->find("zero_plane_info");
 		if (zp != reg->end() && zp->is_object()) {
-			number(*zp, "dcmos_emitter_distance", info.dcmosEmitterDistanceCm);
-			number(*zp, "dcmos_rcmos_distance", info.dcmosRcmosDistanceCm);
-			number(*zp, "reference_distance", info.referenceDistanceMm);
-			number(*zp, "reference_pixel_size", info.referencePixelSizeMm);
+			number(*zp, "dcmos_emitter_distance", calibration.zeroPlane.dcmosEmitterDistCm);
+			number(*zp, "dcmos_rcmos_distance", calibration.zeroPlane.dcmosRcmosDistCm);
+			number(*zp, "reference_distance", calibration.zeroPlane.referenceDistanceMm);
+			number(*zp, "reference_pixel_size", calibration.zeroPlane.referencePixelSizeMm);
 		}
 	}
-	number(doc, "const_shift", info.constShift);
-	return info;
+	number(doc, "const_shift", calibration.constShift);
+	return calibration;
 }
 
 /* ------------------------------------------------------------------------------------------------ */

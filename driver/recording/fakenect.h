@@ -1,6 +1,5 @@
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -8,6 +7,8 @@
 #include <span>
 #include <string>
 #include <vector>
+
+#include "driver/kinect_protocol.h"
 
 namespace facekiosk::driver {
 
@@ -35,26 +36,12 @@ struct RecordingEntry {
 };
 
 /**
- * \brief The calibration a Kinect reports (libfreenect's freenect_registration inputs), as stored in a
- * recording's device.json. regInfo is in freenect_reg_info order (29 int32, see kRegInfoNames).
+ * \brief device.json text exactly as fakenect-record writes it (parson pretty print, %1.17g numbers;
+ * dx_center, rollout_* and back_comp* are not stored).
  */
-struct FakenectDeviceInfo {
-	std::array<int32_t, 29> regInfo{};
-	uint16_t padStartLines = 0, padEndLines = 0, padCroppingLines = 0;
-	float dcmosEmitterDistanceCm = 7.5f;
-	float dcmosRcmosDistanceCm = 2.4f;
-	float referenceDistanceMm = 120.0f;
-	float referencePixelSizeMm = 0.1042f;
-	uint16_t constShift = 200;
-};
-
-/** \brief freenect_reg_info field names, in struct order. */
-extern const std::array<const char *, 29> kRegInfoNames;
-
-/** \brief device.json text exactly as fakenect-record writes it (parson pretty print, %1.17g numbers). */
-std::string formatDeviceJson(const FakenectDeviceInfo &info);
-/** \brief Parse device.json (fields missing in the file keep their defaults). \return nullopt if malformed */
-std::optional<FakenectDeviceInfo> parseDeviceJson(const std::string &json);
+std::string formatDeviceJson(const Calibration &calibration);
+/** \brief Parse device.json; fields missing in the file keep defaultCalibration()'s values. \return nullopt if malformed */
+std::optional<Calibration> parseDeviceJson(const std::string &json);
 
 /** \brief Writes a fakenect recording. \context any single thread */
 class FakenectWriter

@@ -144,24 +144,27 @@ TEST(Fakenect, Reads2010NamesAndRejectsMalformedFiles)
 
 TEST(Fakenect, DeviceJsonAsParsonWritesIt)
 {
-	FakenectDeviceInfo info;
-	for (size_t i = 0; i < info.regInfo.size(); i++)
-		info.regInfo[i] = int32_t(i) - 3;
-	info.padCroppingLines = 2;
-	std::string json = formatDeviceJson(info);
+	Calibration cal{};
+	cal.regInfo.dxCenter = 99;
+	cal.regInfo.ax = -2;
+	cal.regInfo.bx = -1;
+	cal.regInfo.dydydyStart = 134214659;
+	cal.padInfo.croppingLines = 2;
+	std::string json = formatDeviceJson(cal);
 	EXPECT_EQ(json.rfind("{\n    \"reg_info\": {\n        \"ax\": -2,\n        \"bx\": -1,\n", 0), 0u) << json;
 	EXPECT_NE(json.find("        \"pad_info\": {\n            \"start_lines\": 0,\n"), std::string::npos);
 	EXPECT_NE(json.find("\"dcmos_rcmos_distance\": 2.4000000953674316,"), std::string::npos);
+	EXPECT_NE(json.find("\"dydydy_start\": 134214659,\n"), std::string::npos);
 	EXPECT_NE(json.find("\n    },\n    \"const_shift\": 200\n}"), std::string::npos);
 	EXPECT_EQ(json.find("dx_center"), std::string::npos); /* not saved by fakenect-record */
 
 	auto parsed = parseDeviceJson(json);
 	ASSERT_TRUE(parsed);
-	EXPECT_EQ(parsed->regInfo[1], info.regInfo[1]);
-	EXPECT_EQ(parsed->regInfo[28], info.regInfo[28]);
-	EXPECT_EQ(parsed->regInfo[0], 0); /* dx_center absent: default */
-	EXPECT_EQ(parsed->padCroppingLines, 2);
-	EXPECT_FLOAT_EQ(parsed->referencePixelSizeMm, 0.1042f);
+	EXPECT_EQ(parsed->regInfo.ax, -2);
+	EXPECT_EQ(parsed->regInfo.dydydyStart, 134214659);
+	EXPECT_EQ(parsed->regInfo.dxCenter, defaultCalibration().regInfo.dxCenter); /* absent: default */
+	EXPECT_EQ(parsed->padInfo.croppingLines, 2);
+	EXPECT_FLOAT_EQ(parsed->zeroPlane.referencePixelSizeMm, cal.zeroPlane.referencePixelSizeMm);
 	EXPECT_FALSE(parseDeviceJson("{ not json"));
 
 	auto dir = test::makeTempDir("fakenect");
