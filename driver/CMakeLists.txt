@@ -3,7 +3,7 @@
 find_package(spdlog REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
-add_library(facekiosk_driver STATIC log.cpp kinect_protocol.cpp)
+add_library(facekiosk_driver STATIC log.cpp kinect_protocol.cpp packet_assembler.cpp)
 add_library(facekiosk::driver ALIAS facekiosk_driver)
 target_link_libraries(facekiosk_driver PUBLIC facekiosk_build_flags spdlog::spdlog PRIVATE PkgConfig::LIBUSB)
 
