@@ -5,7 +5,8 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 # Debayering only (cv::cvtColor); no other vision code lives in driver/.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 
-add_library(facekiosk_driver STATIC log.cpp kinect_protocol.cpp packet_assembler.cpp conversions.cpp registration.cpp)
+add_library(facekiosk_driver STATIC log.cpp kinect_protocol.cpp packet_assembler.cpp conversions.cpp registration.cpp
+	libusb_transport.cpp kinect_device.cpp motor.cpp)
 add_library(facekiosk::driver ALIAS facekiosk_driver)
 target_link_libraries(facekiosk_driver PUBLIC facekiosk_build_flags spdlog::spdlog PRIVATE PkgConfig::LIBUSB opencv_core opencv_imgproc)
 

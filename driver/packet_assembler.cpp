@@ -21,10 +21,15 @@ PacketAssembler::PacketAssembler(StreamType stream, FrameGeometry geometry, Asse
 
 PacketAssembler::~PacketAssembler() = default;
 
-void PacketAssembler::reset()
+void PacketAssembler::reset(bool countDrop)
 {
-	if (inFrame_)
+	if (inFrame_) {
 		finishFrame(false);
+		if (!countDrop) {
+			stats_.droppedFrames--;
+			frameIndex_--;
+		}
+	}
 	synced_ = false;
 	haveSeq_ = false;
 	haveAccounted_ = false;

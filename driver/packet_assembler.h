@@ -56,8 +56,11 @@ public:
 	PacketAssembler(StreamType stream, FrameGeometry geometry, AssemblerClient *client);
 	~PacketAssembler();
 
-	/** \brief Forget the stream position (stream restart, replug); any frame in progress is dropped. */
-	void reset();
+	/**
+	 * \brief Forget the stream position (stream restart, replug). A frame in progress goes back to the
+	 * client as dropped; `countDrop` false for an orderly stop, where nothing was lost.
+	 */
+	void reset(bool countDrop = true);
 	/** \brief Nominal frame period in 60 MHz ticks, to infer frames lost while out of sync. */
 	void setFramePeriod(uint32_t ticks) { framePeriodTicks_ = ticks; }
 
