@@ -4,3 +4,11 @@ facekiosk_add_test(facekiosk-test-driver-core
 	SOURCES test_kinect_protocol.cpp test_packet_assembler.cpp test_conversions.cpp
 	LIBS facekiosk_driver facekiosk_alloc_counter
 	LABELS unit)
+
+# KinectDevice over the emulator's in-process device model: protocol, faults and recovery, no libusb.
+if(TARGET facekiosk_emulator)
+	facekiosk_add_test(facekiosk-test-driver-device
+		SOURCES test_kinect_device.cpp
+		LIBS facekiosk_driver facekiosk_emulator
+		LABELS unit TIMEOUT 120)
+endif()
