@@ -10,6 +10,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <unistd.h>
 #include <csignal>
 #include <sys/wait.h>
 #include <vector>
@@ -109,11 +110,6 @@ int runMain(int argc, char **argv)
 	auto faults = parseFaultSpec(args.faults);
 	if (!faults)
 		return 2;
-	const std::string preload = umockdevPreloadPath();
-	if (preload.empty()) {
-		log().error("emulator: libumockdev-preload.so.0 not found (install umockdev)");
-		return 1;
-	}
 	std::unique_ptr<FrameSource> source = args.recording.empty() ? makeSyntheticSource()
 								     : makeRecordingSource(args.recording, args.loop);
 	if (!source)
@@ -128,19 +124,12 @@ int runMain(int argc, char **argv)
 	if (!kinect)
 		return 1;
 
-	/* COMMAND runs under the preload with this testbed; the emulator itself does not need it. */
+	/* COMMAND inherits the preload (see main()) and this testbed. */
 	std::vector<std::string> env;
 	for (char **e = environ; *e; e++) {
-		if (std::strncmp(*e, "LD_PRELOAD=", 11) && std::strncmp(*e, "UMOCKDEV_DIR=", 13))
+		if (std::strncmp(*e, "UMOCKDEV_DIR=", 13))
 			env.emplace_back(*e);
 	}
-	const char *oldPreload = std::getenv("LD_PRELOAD");
-	std::string ldPreload = "LD_PRELOAD=" + preload;
-	if (oldPreload && *oldPreload && !std::strstr(oldPreload, "libumockdev-preload"))
-		ldPreload += std::string(":") + oldPreload;
-	else if (oldPreload && std::strstr(oldPreload, "libumockdev-preload"))
-		ldPreload = std::string("LD_PRELOAD=") + oldPreload;
-	env.push_back(ldPreload);
 	env.push_back("UMOCKDEV_DIR=" + kinect->rootDir());
 	std::vector<char *> envp, argvp;
 	for (auto &e : env)
@@ -206,5 +195,23 @@ int runMain(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+	/*
+	 * The emulator runs under libumockdev-preload itself: umockdev sends uevents through libudev, which
+	 * only sees the testbed from inside the preload. Re-exec once with it prepended to LD_PRELOAD.
+	 */
+	const char *preload = std::getenv("LD_PRELOAD");
+	if (!preload || !std::strstr(preload, "libumockdev-preload")) {
+		const std::string lib = facekiosk::driver::emu::umockdevPreloadPath();
+		if (lib.empty()) {
+			std::fprintf(stderr, "facekiosk-emulator: libumockdev-preload.so.0 not found (install umockdev)\n");
+			return 1;
+		}
+		std::string value = lib + (preload && *preload ? std::string(":") + preload : std::string());
+		::setenv("LD_PRELOAD", value.c_str(), 1);
+		::execv("/proc/self/exe", argv);
+		std::fprintf(stderr, "facekiosk-emulator: cannot re-exec under the umockdev preload: %s\n",
+			     std::strerror(errno));
+		return 1;
+	}
 	return facekiosk::driver::emu::runMain(argc, argv);
 }

@@ -26,6 +26,8 @@ constexpr int kBus = 1;
 constexpr int kHotplugPollMs = 5;
 /* A paced endpoint more than this far behind real time restarts its schedule instead of bursting. */
 constexpr gint64 kMaxPaceLagUs = 100000;
+/* Longest a paced reap is held back: one 16-packet transfer is 2 ms. */
+constexpr gint64 kMaxParkUs = 4000;
 
 std::string hex(std::span<const uint8_t> bytes)
 {
@@ -57,11 +59,18 @@ struct UmockdevKinect::Impl {
 		UMockdevIoctlBase *handler = nullptr;
 		bool present = true;
 		std::list<Urb> urbs; /* submission order */
+		/* A paced REAPURBNDELAY held back until its URB is due, so clients sleep instead of spinning. */
+		UMockdevIoctlClient *parkedClient = nullptr;
+		UMockdevIoctlData *parkedArg = nullptr;
+		GSource *parkedTimer = nullptr;
 	};
 
 	static gboolean onIoctl(UMockdevIoctlBase *, UMockdevIoctlClient *client, gpointer user)
 	{
 		Node *node = static_cast<Node *>(user);
+		std::lock_guard<std::recursive_mutex> l(node->owner->lock);
+		if (!node->owner->workerContext && g_main_current_source())
+			node->owner->workerContext = g_source_get_context(g_main_current_source());
 		return node->owner->handleIoctl(*node, client);
 	}
 
@@ -69,6 +78,9 @@ struct UmockdevKinect::Impl {
 	{
 		/* The client closed the node or died: forget its URBs. */
 		Node *node = static_cast<Node *>(user);
+		std::lock_guard<std::recursive_mutex> l(node->owner->lock);
+		if (node->parkedClient == client)
+			clearParked(*node);
 		node->urbs.remove_if([client](const Urb &u) {
 			if (u.client != client)
 				return false;
@@ -77,9 +89,22 @@ struct UmockdevKinect::Impl {
 		});
 	}
 
+	static void clearParked(Node &node)
+	{
+		g_source_destroy(node.parkedTimer);
+		g_source_unref(node.parkedTimer);
+		g_object_unref(node.parkedArg);
+		g_object_unref(node.parkedClient);
+		node.parkedTimer = nullptr;
+		node.parkedClient = nullptr;
+		node.parkedArg = nullptr;
+	}
+
 	static gboolean onTimer(gpointer user)
 	{
-		static_cast<Impl *>(user)->checkHotplug();
+		auto *self = static_cast<Impl *>(user);
+		std::lock_guard<std::recursive_mutex> l(self->lock);
+		self->checkHotplug();
 		return G_SOURCE_CONTINUE;
 	}
 
@@ -93,6 +118,14 @@ struct UmockdevKinect::Impl {
 	Node *camera = nullptr, *motor = nullptr;
 	UmockdevStats stats;
 	gint64 dueUs[2] = {0, 0}; /* pacing per iso endpoint */
+	/*
+	 * umockdev 0.17 runs the ioctl handlers on its own worker thread, the hotplug timer runs on
+	 * `context`, and tests call in from theirs: everything touching the model holds this. Recursive
+	 * because sending a uevent can dispatch handlers.
+	 */
+	std::recursive_mutex lock;
+	GMainContext *workerContext = nullptr; /* where the handlers run; parked reaps wake there */
+	bool replugging = false;
 
 	~Impl();
 	bool addDevice(Function function);
@@ -102,6 +135,8 @@ struct UmockdevKinect::Impl {
 	void submit(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool reap(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool due(const usbdevfs_urb *u);
+	bool park(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
+	void unpark(Node &node);
 	void complete(Node &node, Urb &urb);
 };
 
@@ -157,12 +192,6 @@ bool UmockdevKinect::Impl::addDevice(Function function)
 {
 	GError *err = nullptr;
 	const int devnum = nextDevnum++;
-	std::string text = sysfsText(DeviceModel::identity(function), function, devnum);
-	if (!umockdev_testbed_add_from_string(testbed, text.c_str(), &err)) {
-		log().error("emulator: umockdev add device: {}", err->message);
-		g_error_free(err);
-		return false;
-	}
 	Node &node = nodes.emplace_back();
 	node.owner = this;
 	node.function = function;
@@ -176,8 +205,18 @@ bool UmockdevKinect::Impl::addDevice(Function function)
 	node.handler = umockdev_ioctl_base_new();
 	g_signal_connect(node.handler, "handle-ioctl", G_CALLBACK(onIoctl), &node);
 	g_signal_connect(node.handler, "client-vanished", G_CALLBACK(onClientVanished), &node);
+	/*
+	 * The handler goes first: under the preload add_from_string() already sends the "add" uevent,
+	 * and a client reacting to it must find the ioctl socket, or its ioctls hit a plain file.
+	 */
 	if (!umockdev_testbed_attach_ioctl(testbed, node.devnode.c_str(), node.handler, &err)) {
 		log().error("emulator: umockdev attach ioctl {}: {}", node.devnode, err->message);
+		g_error_free(err);
+		return false;
+	}
+	std::string text = sysfsText(DeviceModel::identity(function), function, devnum);
+	if (!umockdev_testbed_add_from_string(testbed, text.c_str(), &err)) {
+		log().error("emulator: umockdev add device: {}", err->message);
 		g_error_free(err);
 		return false;
 	}
@@ -190,12 +229,13 @@ void UmockdevKinect::Impl::unplugDevices()
 	for (Node *node : {camera, motor}) {
 		if (!node || !node->present)
 			continue;
-		umockdev_testbed_uevent(testbed, node->syspath.c_str(), "remove");
-		umockdev_testbed_remove_device(testbed, node->syspath.c_str());
+		/* Marked first: sending the uevent may dispatch our own handlers re-entrantly. */
 		node->present = false;
 		/* What the kernel does on disconnect: in-flight URBs complete with -ESHUTDOWN. */
 		for (Urb &u : node->urbs)
 			u.forcedStatus = -ESHUTDOWN;
+		umockdev_testbed_uevent(testbed, node->syspath.c_str(), "remove");
+		umockdev_testbed_remove_device(testbed, node->syspath.c_str());
 	}
 	stats.unplugs++;
 	log().info("emulator: unplugged (camera and motor removed from the testbed)");
@@ -207,14 +247,14 @@ void UmockdevKinect::Impl::checkHotplug()
 		if (camera && camera->present)
 			unplugDevices();
 		auto due = model->replugDue();
-		if (due && Clock::now() >= *due) {
+		if (due && Clock::now() >= *due && !replugging) {
+			replugging = true;
 			model->replug();
-			if (addDevice(Function::Camera) && addDevice(Function::Motor)) {
-				umockdev_testbed_uevent(testbed, camera->syspath.c_str(), "add");
-				umockdev_testbed_uevent(testbed, motor->syspath.c_str(), "add");
-			}
+			if (!addDevice(Function::Camera) || !addDevice(Function::Motor))
+				log().error("emulator: replug failed");
 			dueUs[0] = dueUs[1] = 0;
 			stats.replugs++;
+			replugging = false;
 			log().info("emulator: replugged as {}", camera ? camera->devnode : "?");
 		}
 	}
@@ -222,11 +262,13 @@ void UmockdevKinect::Impl::checkHotplug()
 
 UmockdevKinect::Impl::~Impl()
 {
+	std::lock_guard<std::recursive_mutex> l(lock);
 	if (timer) {
 		g_source_destroy(timer);
 		g_source_unref(timer);
 	}
 	for (Node &node : nodes) {
+		unpark(node);
 		for (Urb &u : node.urbs)
 			g_object_unref(u.data);
 		if (testbed && node.present)
@@ -345,6 +387,51 @@ void UmockdevKinect::Impl::submit(Node &node, UMockdevIoctlClient *client, UMock
 	umockdev_ioctl_client_complete(client, 0, 0);
 }
 
+bool UmockdevKinect::Impl::park(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg)
+{
+	if (!options.pace || node.parkedClient)
+		return false;
+	gint64 soonest = 0;
+	for (const Urb &u : node.urbs) {
+		const auto *urb = reinterpret_cast<const usbdevfs_urb *>(u.data->data);
+		if (u.client != client || urb->type != USBDEVFS_URB_TYPE_ISO)
+			continue;
+		const gint64 at = dueUs[(urb->endpoint & 0x0f) == 2 ? 0 : 1];
+		soonest = soonest ? std::min(soonest, at) : at;
+	}
+	const gint64 now = g_get_monotonic_time();
+	if (!soonest || soonest - now > kMaxParkUs)
+		return false;
+	node.parkedClient = UMOCKDEV_IOCTL_CLIENT(g_object_ref(client));
+	node.parkedArg = UMOCKDEV_IOCTL_DATA(g_object_ref(arg));
+	node.parkedTimer = g_timeout_source_new(0);
+	g_source_set_ready_time(node.parkedTimer, std::max(soonest, now));
+	g_source_set_callback(
+		node.parkedTimer,
+		[](gpointer user) -> gboolean {
+			Node *n = static_cast<Node *>(user);
+			std::lock_guard<std::recursive_mutex> l(n->owner->lock);
+			n->owner->unpark(*n);
+			return G_SOURCE_REMOVE;
+		},
+		&node, nullptr);
+	g_source_attach(node.parkedTimer, workerContext ? workerContext : context);
+	return true;
+}
+
+void UmockdevKinect::Impl::unpark(Node &node)
+{
+	if (!node.parkedClient)
+		return;
+	auto *client = UMOCKDEV_IOCTL_CLIENT(g_object_ref(node.parkedClient));
+	auto *arg = UMOCKDEV_IOCTL_DATA(g_object_ref(node.parkedArg));
+	clearParked(node);
+	if (!reap(node, client, arg))
+		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
+	g_object_unref(arg);
+	g_object_unref(client);
+}
+
 bool UmockdevKinect::Impl::reap(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg)
 {
 	auto pick = node.urbs.end();
@@ -380,7 +467,7 @@ gboolean UmockdevKinect::Impl::handleIoctl(Node &node, UMockdevIoctlClient *clie
 	UMockdevIoctlData *arg = umockdev_ioctl_client_get_arg(client);
 
 	if (req == USBDEVFS_REAPURB || req == USBDEVFS_REAPURBNDELAY) {
-		if (reap(node, client, arg))
+		if (reap(node, client, arg) || (node.present && park(node, client, arg)))
 			return TRUE;
 		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
 		return TRUE;
@@ -503,6 +590,12 @@ const UmockdevStats &UmockdevKinect::stats() const
 	return impl_->stats;
 }
 
+void UmockdevKinect::withLock(const std::function<void()> &fn) const
+{
+	std::lock_guard<std::recursive_mutex> l(impl_->lock);
+	fn();
+}
+
 std::string umockdevPreloadPath()
 {
 	const std::string path = std::string(FACEKIOSK_UMOCKDEV_LIBDIR) + "/libumockdev-preload.so.0";
@@ -564,7 +657,7 @@ EmulatorThread::~EmulatorThread()
 
 void EmulatorThread::invoke(const std::function<void(DeviceModel &, const UmockdevKinect &)> &fn)
 {
-	impl_->run([&] { fn(*impl_->model, *impl_->kinect); });
+	impl_->kinect->withLock([&] { fn(*impl_->model, *impl_->kinect); });
 }
 
 void EmulatorThread::Impl::run(const std::function<void()> &fn)

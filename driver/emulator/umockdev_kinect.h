@@ -30,7 +30,9 @@ struct UmockdevStats {
  * `model` to unmodified libusb in any process running under libumockdev-preload with this
  * testbed's UMOCKDEV_DIR. Unplug removes both devices (uevent "remove", ENODEV on their nodes, queued
  * URBs reaped with -ESHUTDOWN); replug adds them back with new device numbers (uevent "add").
- * \context every call, and the handlers, run on the thread iterating `context`
+ * \context create() and destruction on the thread iterating `context` (the hotplug timer runs there);
+ * umockdev 0.17 runs the ioctl handlers on its own worker thread, serialised with the timer and with
+ * withLock() by an internal lock
  */
 class UmockdevKinect
 {
@@ -45,6 +47,8 @@ public:
 	/** \brief The camera's current device node, e.g. /dev/bus/usb/001/002 (changes on replug). */
 	std::string cameraNode() const;
 	const UmockdevStats &stats() const;
+	/** \brief Run `fn` with the ioctl handlers held off (they run on umockdev's worker thread). */
+	void withLock(const std::function<void()> &fn) const;
 
 private:
 	UmockdevKinect() = default;

@@ -1,4 +1,14 @@
+pkg_check_modules(EMU_TEST_LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+
 facekiosk_add_test(facekiosk-test-emulator-model
 	SOURCES device_model_test.cpp
 	LIBS facekiosk::emulator
 	LABELS unit)
+
+facekiosk_add_test(facekiosk-test-emulator-libusb
+	SOURCES umockdev_libusb_test.cpp
+	LIBS facekiosk::emulator_umockdev PkgConfig::EMU_TEST_LIBUSB
+	WRAPPER umockdev-wrapper
+	ENV "ASAN_OPTIONS=verify_asan_link_order=0"
+	LABELS unit
+	TIMEOUT 120)
