@@ -9,6 +9,10 @@ if(NOT FACEKIOSK_DRIVER_ONLY)
 	add_subdirectory(pipeline)
 	add_subdirectory(appliance)
 endif()
+# The USB/IP wire test and the VM boot test of the Debian package (packaging engineer).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vm/CMakeLists.txt)
+	add_subdirectory(vm)
+endif()
 
 # Layering is part of the architecture: driver/ and pipeline/ never include each other, and only
 # appliance/ sees both. This check fails the suite when a header crosses the line.
