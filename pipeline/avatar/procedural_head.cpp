@@ -1,0 +1,778 @@
+/*
+ * A human-looking head generated in code (no third-party mesh): a lofted skin surface over latitude
+ * rings, facial relief added as smooth bumps, eye and mouth openings cut as slits along rings (the
+ * lids and lips are the slit's two sides), a mouth-interior bag and eye sockets sewn to the slits,
+ * eyeballs, teeth and a neck. The landmark vertices are chosen while building.
+ */
+#include "pipeline/avatar/procedural_head.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <vector>
+
+#include "pipeline/render/materials.h"
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+using V3 = std::array<double, 3>;
+constexpr double kPi = std::numbers::pi;
+
+double smoothstep(double e0, double e1, double x)
+{
+	double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+	return t * t * (3 - 2 * t);
+}
+
+double gauss(double x, double y, double cx, double cy, double sx, double sy)
+{
+	double dx = (x - cx) / sx, dy = (y - cy) / sy;
+	return std::exp(-0.5 * (dx * dx + dy * dy));
+}
+
+std::array<float, 3> mixRgb(const std::array<float, 3> &a, const std::array<float, 3> &b, double t)
+{
+	return {static_cast<float>(a[0] + (b[0] - a[0]) * t), static_cast<float>(a[1] + (b[1] - a[1]) * t),
+		static_cast<float>(a[2] + (b[2] - a[2]) * t)};
+}
+
+/* A small deterministic hash in [0, 1) for colour variation (hair strands, iris fibres). */
+double hash01(int a, int b)
+{
+	uint32_t h = static_cast<uint32_t>(a) * 374761393u + static_cast<uint32_t>(b) * 668265263u;
+	h = (h ^ (h >> 13)) * 1274126177u;
+	return static_cast<double>(h ^ (h >> 16)) / 4294967296.0;
+}
+
+/* The skin's profile over the polar angle (degrees from the crown): ring height y, half-width,
+ * front depth and back depth (metres). Between keys a Catmull-Rom spline interpolates. */
+struct ProfileKey {
+	double thetaDeg, y, halfWidth, front, back;
+};
+constexpr ProfileKey kProfile[] = {
+	{0, 0.125, 0.000, 0.000, 0.000},   {20, 0.119, 0.031, 0.034, 0.040},
+	{40, 0.102, 0.056, 0.062, 0.073},  {60, 0.074, 0.071, 0.082, 0.094},
+	{80, 0.041, 0.076, 0.090, 0.101},  {95, 0.014, 0.076, 0.091, 0.099},
+	{110, -0.016, 0.073, 0.092, 0.094}, {125, -0.046, 0.067, 0.091, 0.085},
+	{140, -0.076, 0.057, 0.087, 0.070}, {155, -0.101, 0.041, 0.078, 0.052},
+	{165, -0.113, 0.024, 0.052, 0.036}, {180, -0.119, 0.000, 0.000, 0.000},
+};
+
+ProfileKey profileAt(double thetaDeg)
+{
+	constexpr int n = sizeof(kProfile) / sizeof(kProfile[0]);
+	int k = 0;
+	while (k < n - 2 && kProfile[k + 1].thetaDeg <= thetaDeg)
+		++k;
+	const ProfileKey &p1 = kProfile[k], &p2 = kProfile[k + 1];
+	const ProfileKey &p0 = kProfile[std::max(k - 1, 0)], &p3 = kProfile[std::min(k + 2, n - 1)];
+	double t = std::clamp((thetaDeg - p1.thetaDeg) / (p2.thetaDeg - p1.thetaDeg), 0.0, 1.0);
+	auto cr = [t](double a, double b, double c, double d) {
+		return 0.5 * ((2 * b) + (-a + c) * t + (2 * a - 5 * b + 4 * c - d) * t * t +
+			      (-a + 3 * b - 3 * c + d) * t * t * t);
+	};
+	return {thetaDeg, cr(p0.y, p1.y, p2.y, p3.y), std::max(0.0, cr(p0.halfWidth, p1.halfWidth, p2.halfWidth, p3.halfWidth)),
+		std::max(0.0, cr(p0.front, p1.front, p2.front, p3.front)), std::max(0.0, cr(p0.back, p1.back, p2.back, p3.back))};
+}
+
+/* Sample positions in [lo, hi] with a density that is `boost` times higher inside [a, b]. */
+std::vector<double> warpedSamples(int count, double lo, double hi, double a, double b, double boost, bool periodic)
+{
+	constexpr int kFine = 4000;
+	std::vector<double> cdf(kFine + 1, 0.0);
+	for (int i = 1; i <= kFine; ++i) {
+		double x = lo + (hi - lo) * (i - 0.5) / kFine;
+		double inside = smoothstep(a - 0.15, a + 0.05, x) * (1 - smoothstep(b - 0.05, b + 0.15, x));
+		cdf[i] = cdf[i - 1] + 1.0 + (boost - 1.0) * inside;
+	}
+	std::vector<double> out(count);
+	const int denom = periodic ? count : count - 1;
+	for (int k = 0; k < count; ++k) {
+		double target = cdf[kFine] * k / denom;
+		int i = static_cast<int>(std::lower_bound(cdf.begin(), cdf.end(), target) - cdf.begin());
+		i = std::clamp(i, 1, kFine);
+		double f = (target - cdf[i - 1]) / std::max(1e-12, cdf[i] - cdf[i - 1]);
+		out[k] = lo + (hi - lo) * (i - 1 + f) / kFine;
+	}
+	return out;
+}
+
+class HeadBuilder
+{
+public:
+	explicit HeadBuilder(const HeadStyle &s) : s_(s) {}
+	ProceduralHead build();
+
+private:
+	struct Slit {
+		int row = 0, c0 = 0, c1 = 0;  /* ring index and the corner columns */
+		std::vector<uint32_t> lower;  /* duplicated vertices of the lower side, columns c0+1..c1-1 */
+	};
+
+	uint32_t add(const V3 &p, std::array<float, 3> rgb, Material m);
+	void tri(uint32_t a, uint32_t b, uint32_t c, Material m);
+	uint32_t grid(int ring, int col) const { return gridBase_ + ring * columns_ + ((col % columns_) + columns_) % columns_; }
+	double faceRelief(double x, double y) const;
+	void buildSkin();
+	void openEyes();
+	void colourSkin();
+	void sewBag(const std::vector<uint32_t> &loop, int rings,
+		    const std::function<V3(const V3 &, int ring, double t, int side)> &place,
+		    const std::function<std::array<float, 3>(int ring)> &rgb,
+		    const std::function<Material(int ring)> &material);
+	void buildMouth();
+	void buildEye(int side);
+	void buildTeeth(bool upper);
+	void buildNeck();
+	uint32_t nearestSkin(double x, double y) const;
+	void pickLandmarks();
+	int columnNearestX(int ring, double x) const;
+
+	const HeadStyle &s_;
+	ProceduralHead head_;
+	std::vector<V3> pos_;
+	std::vector<std::array<float, 3>> rgb_;
+	std::vector<Material> vmat_;
+	std::vector<double> theta_, phi_;
+	int rings_ = 0, columns_ = 0;
+	uint32_t gridBase_ = 0, topPole_ = 0, bottomPole_ = 0;
+	Slit eye_[2], mouth_;
+	double eyeX_ = 0, eyeY_ = 0, eyeHalfW_ = 0, eyeRadius_ = 0, mouthY_ = 0, mouthHalfW_ = 0;
+	V3 eyeCentre_[2]{};
+};
+
+uint32_t HeadBuilder::add(const V3 &p, std::array<float, 3> rgb, Material m)
+{
+	pos_.push_back(p);
+	rgb_.push_back(rgb);
+	vmat_.push_back(m);
+	return static_cast<uint32_t>(pos_.size() - 1);
+}
+
+void HeadBuilder::tri(uint32_t a, uint32_t b, uint32_t c, Material m)
+{
+	head_.mesh.triangles.push_back({a, b, c});
+	head_.mesh.materials.push_back(static_cast<uint8_t>(m));
+}
+
+/* Facial relief in metres along z, as a function of the front-view position. */
+double HeadBuilder::faceRelief(double x, double y) const
+{
+	const double ax = std::fabs(x), ns = s_.noseScale, ls = s_.lipScale, ym = mouthY_;
+	double dz = 0;
+	dz -= 0.0075 * gauss(ax, y, eyeX_, eyeY_ + 0.001, 0.016 * s_.eyeScale, 0.012 * s_.eyeScale); /* sockets */
+	dz += 0.0045 * gauss(ax, y, 0.030, 0.025, 0.024, 0.008);  /* brow ridge */
+	dz += 0.0020 * gauss(x, y, 0.0, 0.020, 0.012, 0.012);     /* glabella */
+	/* Nose: a ridge from the bridge growing to the tip, wings either side, dropping under the tip. */
+	double along = smoothstep(0.010, -0.033, y);
+	double ridge = (0.0040 + 0.0150 * along * along) * (1 - smoothstep(-0.034, -0.044, y)) * smoothstep(0.030, 0.006, y);
+	double width = 0.0042 + 0.0030 * along;
+	dz += ns * ridge * std::exp(-0.5 * (x * x) / (width * width));
+	dz += ns * 0.0050 * gauss(x, y, 0, -0.032, 0.0060, 0.0050);  /* tip */
+	dz += ns * 0.0060 * gauss(ax, y, 0.0120, -0.039, 0.0042, 0.0042); /* alae */
+	dz += 0.0050 * gauss(ax, y, 0.044, -0.020, 0.013, 0.014); /* cheekbones */
+	dz -= 0.0020 * gauss(ax, y, 0.030, -0.050, 0.008, 0.012); /* nasolabial hollow */
+	dz += 0.0045 * gauss(x, y, 0, ym, 0.030, 0.020);           /* muzzle */
+	dz += ls * 0.0040 * gauss(x, y, 0, ym + 0.0048, 0.019 * ls, 0.0042); /* upper lip */
+	dz -= 0.0008 * gauss(x, y, 0, ym + 0.0115, 0.0028, 0.0045);            /* philtrum */
+	dz += ls * 0.0048 * gauss(x, y, 0, ym - 0.0058, 0.016 * ls, 0.0046); /* lower lip */
+	dz -= 0.0012 * gauss(x, y, 0, ym, 0.022 * ls, 0.0009);                 /* lip line */
+	dz -= 0.0025 * gauss(x, y, 0, ym - 0.0165, 0.015, 0.0040);             /* mentolabial sulcus */
+	dz += 0.0065 * gauss(x, y, 0, -0.099, 0.016, 0.011);                   /* chin */
+	return dz;
+}
+
+void HeadBuilder::buildSkin()
+{
+	rings_ = std::max(40, s_.rows);
+	columns_ = std::max(48, s_.columns);
+	/* Rings over the polar angle, dense from the brows to the chin; columns dense over the face. */
+	theta_ = warpedSamples(rings_ + 2, 0.0, 180.0, 80.0, 162.0, 3.5, false);
+	theta_ = std::vector<double>(theta_.begin() + 1, theta_.end() - 1);
+	std::vector<double> ph = warpedSamples(columns_, -kPi, kPi, -1.75, 1.75, 3.2, true);
+	phi_ = ph;
+	const double sc = s_.headScale;
+	gridBase_ = static_cast<uint32_t>(pos_.size());
+	for (int r = 0; r < rings_; ++r) {
+		ProfileKey p = profileAt(theta_[r]);
+		double lower = smoothstep(100.0, 150.0, theta_[r]);
+		double hw = p.halfWidth * s_.widthScale * (1.0 + (s_.jawWidth - 1.0) * lower);
+		for (int c = 0; c < columns_; ++c) {
+			double sphi = std::sin(phi_[c]), cphi = std::cos(phi_[c]);
+			/* A superellipse cross-section: flatter over the face than at the back. */
+			const double ex = 1.0;
+			double x = hw * std::copysign(std::pow(std::fabs(sphi), ex), sphi);
+			double z = (cphi > 0 ? p.front : p.back) * std::copysign(std::pow(std::fabs(cphi), ex), cphi) - 0.004;
+			double front = smoothstep(-0.15, 0.65, cphi);
+			V3 v{x * sc, p.y * sc, z * sc};
+			v[2] += front * faceRelief(v[0], v[1]);
+			/* Ears: a bump on each side with a hollow in front of its rim. */
+			double side = smoothstep(0.75, 0.95, std::fabs(sphi));
+			double ear = gauss(v[1], z, -0.010 * sc, -0.012 * sc, 0.020 * sc, 0.011 * sc) -
+				     0.45 * gauss(v[1], z, -0.012 * sc, -0.008 * sc, 0.009 * sc, 0.005 * sc);
+			v[0] += std::copysign(0.013 * sc * side * ear, sphi);
+			add(v, s_.skinRgb, Material::Skin);
+		}
+	}
+	topPole_ = add({0, 0.125 * sc, -0.004 * sc}, s_.hairRgb, Material::Hair);
+	bottomPole_ = add({0, -0.119 * sc, -0.004 * sc}, s_.skinRgb, Material::Skin);
+}
+
+int HeadBuilder::columnNearestX(int ring, double x) const
+{
+	int best = 0;
+	double bestD = 1e9;
+	for (int c = 0; c < columns_; ++c) {
+		const V3 &p = pos_[grid(ring, c)];
+		if (p[2] <= 0)
+			continue;
+		double d = std::fabs(p[0] - x);
+		if (d < bestD) {
+			bestD = d;
+			best = c;
+		}
+	}
+	return best;
+}
+
+/* Cut a slit along ring `row` between the columns nearest x0 < x1: the lower side gets its own vertices. */
+static void cutSlit(std::vector<V3> &pos, std::vector<std::array<float, 3>> &rgb, std::vector<Material> &mat,
+		    int row, int c0, int c1, const std::function<uint32_t(int, int)> &grid, std::vector<uint32_t> &lower)
+{
+	lower.clear();
+	for (int c = c0 + 1; c < c1; ++c) {
+		uint32_t v = grid(row, c);
+		pos.push_back(pos[v]);
+		rgb.push_back(rgb[v]);
+		mat.push_back(mat[v]);
+		lower.push_back(static_cast<uint32_t>(pos.size() - 1));
+	}
+}
+
+void HeadBuilder::openEyes()
+{
+	for (int side = 0; side < 2; ++side) {
+		const double sign = side == 0 ? -1.0 : 1.0;
+		const double cx = sign * eyeX_;
+		Slit &sl = eye_[side];
+		/* The ring nearest the eye line. */
+		int best = 0;
+		for (int r = 0; r < rings_; ++r)
+			if (std::fabs(pos_[grid(r, 0)][1] - eyeY_) < std::fabs(pos_[grid(best, 0)][1] - eyeY_))
+				best = r;
+		sl.row = best;
+		sl.c0 = columnNearestX(best, cx - eyeHalfW_);
+		sl.c1 = columnNearestX(best, cx + eyeHalfW_);
+		cutSlit(pos_, rgb_, vmat_, sl.row, sl.c0, sl.c1, [this](int r, int c) { return grid(r, c); }, sl.lower);
+		const double x0 = pos_[grid(sl.row, sl.c0)][0], x1 = pos_[grid(sl.row, sl.c1)][0];
+		const double es = s_.eyeScale;
+		/* Open the slit into an almond: lift the upper side, lower the lower side, fading with distance. */
+		auto opening = [&](double x, bool upper) {
+			double t = (x - x0) / (x1 - x0);
+			if (t <= 0 || t >= 1)
+				return 0.0;
+			double inner = side == 0 ? 1 - t : t; /* 0 at the inner corner */
+			double shape = std::sin(kPi * std::pow(inner, upper ? 0.85 : 1.1));
+			return upper ? 0.0056 * es * std::pow(shape, 0.8) : 0.0036 * es * std::pow(shape, 1.1);
+		};
+		auto shift = [&](uint32_t v, double dy, bool upper) {
+			double reach = upper ? 0.016 * es : 0.011 * es;
+			double h = opening(pos_[v][0], upper);
+			double u = std::clamp(dy / reach, 0.0, 1.0);
+			pos_[v][1] += (upper ? 1 : -1) * h * (1 - u) * (1 - u);
+		};
+		const double ySlit = pos_[grid(sl.row, sl.c0)][1];
+		for (int r = 0; r < rings_; ++r) {
+			for (int c = sl.c0 - 2; c <= sl.c1 + 2; ++c) {
+				uint32_t v = grid(r, c);
+				double dy = pos_[v][1] - ySlit;
+				if (r <= sl.row)
+					shift(v, dy, true);
+				else
+					shift(v, -dy, false);
+			}
+		}
+		for (uint32_t v : sl.lower)
+			shift(v, 0.0, false);
+
+		/* The eyeball sits so that its front stands a little proud of the socket. */
+		uint32_t centreV = grid(sl.row - 1, (sl.c0 + sl.c1) / 2);
+		V3 ctr{cx, eyeY_, pos_[centreV][2] + 0.0030 * es - eyeRadius_};
+		eyeCentre_[side] = ctr;
+		/* Wrap the lids onto an ellipsoid just outside the eyeball. */
+		const double rx = eyeHalfW_ * 1.2, ry = 0.0135 * es, rz = eyeRadius_ + 0.0007;
+		auto wrap = [&](uint32_t v) {
+			V3 &p = pos_[v];
+			double dx = (p[0] - ctr[0]) / rx, dy = (p[1] - ctr[1]) / ry;
+			double e = std::sqrt(dx * dx + dy * dy);
+			double w = 1 - smoothstep(0.70, 1.12, e);
+			if (w <= 0)
+				return;
+			double zl = ctr[2] + rz * std::sqrt(std::max(0.0, 1 - e * e));
+			p[2] = p[2] + (std::max(zl, p[2] - 0.004) - p[2]) * w;
+		};
+		for (int r = 0; r < rings_; ++r)
+			for (int c = sl.c0 - 6; c <= sl.c1 + 6; ++c)
+				wrap(grid(r, c));
+		for (uint32_t v : sl.lower)
+			wrap(v);
+	}
+}
+
+void HeadBuilder::colourSkin()
+{
+	const double hl = s_.hairlineY * s_.headScale;
+	for (int r = 0; r < rings_; ++r) {
+		for (int c = 0; c < columns_; ++c) {
+			uint32_t v = grid(r, c);
+			const V3 &p = pos_[v];
+			double x = p[0], y = p[1], ax = std::fabs(x);
+			double aphi = std::fabs(phi_[c]);
+			std::array<float, 3> col = s_.skinRgb;
+			Material m = Material::Skin;
+			col = mixRgb(col, s_.cheekRgb, 0.55 * gauss(ax, y, 0.046, -0.032, 0.015, 0.013));
+			col = mixRgb(col, s_.cheekRgb, 0.35 * gauss(x, y, 0, -0.030, 0.007, 0.008)); /* nose tip */
+			/* Lips: between a cupid's-bow upper border and a round lower border. */
+			double mw = mouthHalfW_;
+			if (ax < mw && p[2] > 0) {
+				double q = 1 - (x / mw) * (x / mw);
+				double yU = mouthY_ + 0.0075 * s_.lipScale * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1);
+				double yL = mouthY_ - 0.0095 * s_.lipScale * std::pow(q, 0.75);
+				double in = smoothstep(yU + 0.0006, yU - 0.0006, y) * smoothstep(yL - 0.0006, yL + 0.0006, y);
+				if (in > 0.5)
+					m = Material::Lips;
+				col = mixRgb(col, s_.lipRgb, in);
+			}
+			/* Brows: an arc above each eye, thick at the inner end. */
+			double t = (ax - 0.013 * s_.eyeSpacing) / (0.046 * s_.eyeSpacing);
+			if (t > -0.1 && t < 1.1 && p[2] > 0) {
+				double yb = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
+				double th = 0.0032 * (1.15 - 0.65 * t);
+				double in = smoothstep(th, th * 0.55, std::fabs(y - yb)) * smoothstep(-0.1, 0.05, t) * smoothstep(1.1, 0.9, t);
+				in *= 0.75 + 0.25 * hash01(r, c);
+				if (in > 0.5)
+					m = Material::Brow;
+				col = mixRgb(col, s_.browRgb, in);
+			}
+			/* Hair: above a hairline that drops over the temples to the nape; pushed out for volume. */
+			double line = hl - (hl + 0.055) * smoothstep(0.55, 1.9, aphi) + 0.012 * gauss(aphi, 0, 1.25, 0, 0.2, 1);
+			double hair = smoothstep(line - 0.003, line + 0.004, y);
+			double volume = smoothstep(line - 0.004, line + 0.018, y);
+			if (volume > 0) {
+				double streak = 0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c);
+				col = mixRgb(col, {static_cast<float>(s_.hairRgb[0] * streak), static_cast<float>(s_.hairRgb[1] * streak),
+						   static_cast<float>(s_.hairRgb[2] * streak)}, hair);
+				if (hair > 0.5)
+					m = Material::Hair;
+				V3 &q = pos_[v];
+				double len = std::sqrt(q[0] * q[0] + (q[1] - 0.01) * (q[1] - 0.01) + q[2] * q[2]);
+				double push = s_.hairVolumeM * volume * volume / std::max(len, 1e-6);
+				q[0] += q[0] * push;
+				q[1] += (q[1] - 0.01) * push;
+				q[2] += q[2] * push;
+			}
+			rgb_[v] = col;
+			vmat_[v] = m;
+		}
+	}
+	/* Lash lines on the upper lids, a softer line on the lower. */
+	for (int side = 0; side < 2; ++side) {
+		const Slit &sl = eye_[side];
+		for (int c = sl.c0; c <= sl.c1; ++c) {
+			rgb_[grid(sl.row, c)] = {0.02f, 0.015f, 0.012f};
+			vmat_[grid(sl.row, c)] = Material::Eyelash;
+			rgb_[grid(sl.row - 1, c)] = mixRgb(rgb_[grid(sl.row - 1, c)], {0.03f, 0.02f, 0.02f}, 0.7);
+		}
+		for (uint32_t v : sl.lower)
+			rgb_[v] = mixRgb(rgb_[v], {0.25f, 0.12f, 0.10f}, 0.5);
+	}
+	rgb_[topPole_] = s_.hairRgb;
+}
+
+void HeadBuilder::sewBag(const std::vector<uint32_t> &loop, int rings,
+			 const std::function<V3(const V3 &, int ring, double t, int side)> &place,
+			 const std::function<std::array<float, 3>(int ring)> &rgb,
+			 const std::function<Material(int ring)> &material)
+{
+	/* loop = upper side c0..c1 (n+1 vertices), then the lower side from c1-1 back to c0+1. */
+	const int n = static_cast<int>(loop.size()) / 2;
+	std::vector<uint32_t> prev = loop;
+	for (int r = 1; r <= rings; ++r) {
+		std::vector<uint32_t> cur(loop.size());
+		for (size_t k = 0; k < loop.size(); ++k) {
+			int kk = static_cast<int>(k);
+			int side = (kk == 0 || kk == n) ? 0 : (kk < n ? 1 : -1);
+			double t = kk <= n ? static_cast<double>(kk) / n : static_cast<double>(2 * n - kk) / n;
+			cur[k] = add(place(pos_[loop[k]], r, t, side), rgb(r), material(r));
+		}
+		for (size_t k = 0; k < loop.size(); ++k) {
+			size_t k1 = (k + 1) % loop.size();
+			tri(prev[k1], prev[k], cur[k], material(r));
+			tri(prev[k1], cur[k], cur[k1], material(r));
+		}
+		prev = std::move(cur);
+	}
+}
+
+static std::vector<uint32_t> slitLoop(int c0, int c1, int row, const std::vector<uint32_t> &lower,
+				      const std::function<uint32_t(int, int)> &grid)
+{
+	std::vector<uint32_t> l;
+	for (int c = c0; c <= c1; ++c)
+		l.push_back(grid(row, c));
+	for (int c = c1 - 1; c > c0; --c)
+		l.push_back(lower[c - c0 - 1]);
+	return l;
+}
+
+void HeadBuilder::buildMouth()
+{
+	Slit &sl = mouth_;
+	int best = 0;
+	for (int r = 0; r < rings_; ++r)
+		if (std::fabs(pos_[grid(r, 0)][1] - mouthY_) < std::fabs(pos_[grid(best, 0)][1] - mouthY_))
+			best = r;
+	sl.row = best;
+	sl.c0 = columnNearestX(best, -mouthHalfW_);
+	sl.c1 = columnNearestX(best, mouthHalfW_);
+	cutSlit(pos_, rgb_, vmat_, sl.row, sl.c0, sl.c1, [this](int r, int c) { return grid(r, c); }, sl.lower);
+	/* The lips roll in (ring 1, lip colour), then the cavity opens up and closes at the back. */
+	struct Ring {
+		double depth, open, shrink;
+	};
+	static constexpr Ring kRings[] = {{0.0035, 0.0006, 0.02}, {0.0070, 0.0085, 0.08}, {0.015, 0.015, 0.15},
+					  {0.026, 0.013, 0.22}, {0.035, 0.005, 0.30}, {0.039, 0.0, 0.34}};
+	const double ym = pos_[grid(sl.row, sl.c0)][1];
+	sewBag(
+		slitLoop(sl.c0, sl.c1, sl.row, sl.lower, [this](int r, int c) { return grid(r, c); }), 6,
+		[&](const V3 &p, int ring, double t, int side) {
+			const Ring &k = kRings[ring - 1];
+			double open = k.open * std::pow(std::sin(kPi * t), 0.5);
+			return V3{p[0] * (1 - k.shrink), ym + side * open, p[2] - k.depth};
+		},
+		[&](int ring) {
+			if (ring == 1)
+				return mixRgb(s_.lipRgb, {0.3f, 0.06f, 0.06f}, 0.4);
+			return mixRgb({0.16f, 0.035f, 0.035f}, {0.04f, 0.01f, 0.01f}, (ring - 2) / 4.0);
+		},
+		[](int ring) { return ring == 1 ? Material::Lips : Material::MouthInterior; });
+}
+
+void HeadBuilder::buildEye(int side)
+{
+	const Slit &sl = eye_[side];
+	const V3 c = eyeCentre_[side];
+	const double re = eyeRadius_;
+	/* The socket: from the lid rims into the eyeball, hidden except in the corners. */
+	sewBag(
+		slitLoop(sl.c0, sl.c1, sl.row, sl.lower, [this](int r, int cc) { return grid(r, cc); }), 2,
+		[&](const V3 &p, int ring, double, int) {
+			V3 d{p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+			double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+			double target = re * (ring == 1 ? 0.88 : 0.55);
+			return V3{c[0] + d[0] * target / l, c[1] + d[1] * target / l, c[2] + d[2] * target / l};
+		},
+		[&](int ring) { return ring == 1 ? std::array<float, 3>{0.55f, 0.26f, 0.24f} : std::array<float, 3>{0.2f, 0.08f, 0.08f}; },
+		[](int) { return Material::Skin; });
+
+	/* The eyeball: rings of constant angle from the gaze axis, so iris and pupil edges are rings. */
+	const double pupil = 0.17, iris = 0.47;
+	std::vector<double> alphas;
+	for (int i = 1; i <= 8; ++i)
+		alphas.push_back(pupil * i / 8);
+	for (int i = 1; i <= 10; ++i)
+		alphas.push_back(pupil + (iris - pupil) * i / 10);
+	for (int i = 1; i <= 22; ++i)
+		alphas.push_back(iris + (kPi - 0.02 - iris) * i / 22);
+	const int seg = 48;
+	uint32_t pole = add({c[0], c[1], c[2] + re}, {0.005f, 0.005f, 0.005f}, Material::Pupil);
+	std::vector<uint32_t> prev;
+	for (size_t a = 0; a < alphas.size(); ++a) {
+		double al = alphas[a];
+		std::vector<uint32_t> cur;
+		for (int k = 0; k < seg; ++k) {
+			double be = 2 * kPi * k / seg;
+			V3 p{c[0] + re * std::sin(al) * std::cos(be), c[1] + re * std::sin(al) * std::sin(be), c[2] + re * std::cos(al)};
+			std::array<float, 3> col;
+			Material m;
+			if (al <= pupil + 1e-9) {
+				col = {0.005f, 0.005f, 0.005f};
+				m = Material::Pupil;
+			} else if (al <= iris + 1e-9) {
+				double u = (al - pupil) / (iris - pupil);
+				double fibre = 0.75 + 0.5 * hash01(k, side);
+				col = mixRgb(s_.irisRgb, {static_cast<float>(s_.irisRgb[0] * 1.8), static_cast<float>(s_.irisRgb[1] * 1.6),
+							  static_cast<float>(s_.irisRgb[2] * 1.3)}, 0.6 * (1 - u));
+				col = mixRgb(col, {0.01f, 0.01f, 0.01f}, smoothstep(0.75, 1.0, u) * 0.8);
+				for (float &x : col)
+					x = static_cast<float>(x * fibre);
+				m = Material::Iris;
+			} else {
+				col = mixRgb({0.80f, 0.78f, 0.74f}, {0.7f, 0.45f, 0.42f}, smoothstep(0.9, 1.9, al));
+				m = Material::EyeWhite;
+			}
+			cur.push_back(add(p, col, m));
+		}
+		Material tm = vmat_[cur[0]];
+		for (int k = 0; k < seg; ++k) {
+			int k1 = (k + 1) % seg;
+			if (prev.empty())
+				tri(pole, cur[k], cur[k1], tm);
+			else {
+				tri(prev[k], cur[k], cur[k1], tm);
+				tri(prev[k], cur[k1], prev[k1], tm);
+			}
+		}
+		prev = std::move(cur);
+	}
+	uint32_t back = add({c[0], c[1], c[2] - re}, {0.5f, 0.3f, 0.3f}, Material::EyeWhite);
+	for (int k = 0; k < seg; ++k)
+		tri(prev[k], back, prev[(k + 1) % seg], Material::EyeWhite);
+}
+
+void HeadBuilder::buildTeeth(bool upper)
+{
+	/* A band along an arch behind the lips; the gaps between teeth are painted darker. */
+	const double zLip = pos_[grid(mouth_.row, (mouth_.c0 + mouth_.c1) / 2)][2];
+	const double ym = pos_[grid(mouth_.row, mouth_.c0)][1];
+	const double radius = 0.023 * s_.lipScale;
+	const double zFront = zLip - (upper ? 0.0072 : 0.0085);
+	const double yTop = upper ? ym + 0.010 : ym - 0.0016;
+	const double yBottom = upper ? ym - 0.0010 : ym - 0.0095;
+	const double thick = 0.004;
+	const int n = 56;
+	const double span = 1.05;
+	uint32_t first = static_cast<uint32_t>(pos_.size());
+	for (int i = 0; i <= n; ++i) {
+		double psi = span * (2.0 * i / n - 1.0);
+		double tooth = std::fabs(std::fmod(std::fabs(psi) / 0.19 + 0.5, 1.0) - 0.5); /* 0 at a gap */
+		double shade = 0.55 + 0.45 * smoothstep(0.0, 0.12, tooth);
+		shade *= 1.0 - 0.35 * smoothstep(0.5, 1.0, std::fabs(psi) / span);
+		std::array<float, 3> col = kMaterialLooks[static_cast<size_t>(Material::Teeth)].baseRgb;
+		for (float &x : col)
+			x = static_cast<float>(x * shade);
+		for (int k = 0; k < 4; ++k) {
+			double rr = radius - ((k == 2 || k == 3) ? thick : 0.0);
+			double y = (k == 0 || k == 3) ? (upper ? yTop : yBottom) : (upper ? yBottom : yTop);
+			add({rr * std::sin(psi), y, zFront - radius + rr * std::cos(psi)}, col, Material::Teeth);
+		}
+	}
+	for (int i = 0; i < n; ++i)
+		for (int k = 0; k < 3; ++k) {
+			uint32_t a = first + i * 4 + k, b = a + 1, a1 = a + 4, b1 = b + 4;
+			if (upper) {
+				tri(a, b, a1, Material::Teeth);
+				tri(a1, b, b1, Material::Teeth);
+			} else {
+				tri(a, a1, b, Material::Teeth);
+				tri(a1, b1, b, Material::Teeth);
+			}
+		}
+}
+
+void HeadBuilder::buildNeck()
+{
+	const double sc = s_.headScale;
+	const int seg = 48, rings = 10;
+	uint32_t first = static_cast<uint32_t>(pos_.size());
+	for (int r = 0; r <= rings; ++r) {
+		double y = (-0.045 - 0.130 * r / rings) * sc;
+		double flare = 1.0 + 0.30 * smoothstep(-0.14 * sc, -0.175 * sc, y);
+		for (int k = 0; k < seg; ++k) {
+			double a = 2 * kPi * k / seg;
+			add({0.051 * sc * s_.jawWidth * flare * std::sin(a), y, -0.020 * sc + 0.047 * sc * std::cos(a)},
+			    mixRgb(s_.skinRgb, {0.4f, 0.25f, 0.2f}, 0.25 * r / rings), Material::Skin);
+		}
+	}
+	for (int r = 0; r < rings; ++r)
+		for (int k = 0; k < seg; ++k) {
+			uint32_t a = first + r * seg + k, b = first + r * seg + (k + 1) % seg;
+			tri(a, a + seg, b, Material::Skin);
+			tri(b, a + seg, b + seg, Material::Skin);
+		}
+}
+
+uint32_t HeadBuilder::nearestSkin(double x, double y) const
+{
+	uint32_t best = 0;
+	double bestD = 1e9;
+	for (int r = 0; r < rings_; ++r)
+		for (int c = 0; c < columns_; ++c) {
+			uint32_t v = grid(r, c);
+			const V3 &p = pos_[v];
+			if (p[2] < 0.02)
+				continue;
+			double d = (p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y);
+			if (d < bestD) {
+				bestD = d;
+				best = v;
+			}
+		}
+	return best;
+}
+
+void HeadBuilder::pickLandmarks()
+{
+	auto &lm = head_.landmarks;
+	const double sc = s_.headScale;
+	/* Jaw contour 0..16, the subject's right (x < 0) to left, through the chin (8). */
+	for (int i = 0; i <= 16; ++i) {
+		double g = kPi * i / 16;
+		double w = 0.070 * sc * s_.widthScale * (1.0 + (s_.jawWidth - 1.0) * std::sin(g));
+		lm[i] = nearestSkin(-w * std::cos(g) * (1 - 0.12 * std::sin(g)), -0.005 * sc - 0.100 * sc * std::sin(g));
+	}
+	/* Brows 17..21 (right, outer to inner), 22..26 (left, inner to outer). */
+	for (int i = 0; i < 5; ++i) {
+		double t = 1.0 - i / 4.0;
+		double x = (0.013 + 0.046 * t * 0.95) * s_.eyeSpacing;
+		double y = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
+		lm[17 + i] = nearestSkin(-x, y);
+		lm[26 - i] = nearestSkin(x, y);
+	}
+	const double ns = s_.noseScale;
+	const double bridge[4] = {0.002, -0.009, -0.020, -0.031};
+	for (int i = 0; i < 4; ++i)
+		lm[27 + i] = nearestSkin(0, bridge[i] * (i ? ns : 1.0));
+	const double nx[5] = {-0.0125, -0.0065, 0, 0.0065, 0.0125}, nyv[5] = {-0.041, -0.044, -0.046, -0.044, -0.041};
+	for (int i = 0; i < 5; ++i)
+		lm[31 + i] = nearestSkin(nx[i] * ns, nyv[i]);
+	/* Eyes: corners and lid points on the slits. */
+	auto upperAt = [this](const Slit &sl, double f) { return grid(sl.row, sl.c0 + static_cast<int>(std::lround(f * (sl.c1 - sl.c0)))); };
+	auto lowerAt = [](const Slit &sl, double f) {
+		int c = sl.c0 + static_cast<int>(std::lround(f * (sl.c1 - sl.c0)));
+		c = std::clamp(c, sl.c0 + 1, sl.c1 - 1);
+		return sl.lower[c - sl.c0 - 1];
+	};
+	const Slit &er = eye_[0], &el = eye_[1];
+	lm[36] = grid(er.row, er.c0);
+	lm[37] = upperAt(er, 1.0 / 3);
+	lm[38] = upperAt(er, 2.0 / 3);
+	lm[39] = grid(er.row, er.c1);
+	lm[40] = lowerAt(er, 2.0 / 3);
+	lm[41] = lowerAt(er, 1.0 / 3);
+	lm[42] = grid(el.row, el.c0);
+	lm[43] = upperAt(el, 1.0 / 3);
+	lm[44] = upperAt(el, 2.0 / 3);
+	lm[45] = grid(el.row, el.c1);
+	lm[46] = lowerAt(el, 2.0 / 3);
+	lm[47] = lowerAt(el, 1.0 / 3);
+	/* Mouth: outer lip borders 48..59, inner lip on the slit 60..67. */
+	const double mw = mouthHalfW_, ym = mouthY_, ls = s_.lipScale;
+	auto yU = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym + 0.0075 * ls * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1); };
+	auto yL = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym - 0.0095 * ls * std::pow(q, 0.75); };
+	lm[48] = nearestSkin(-mw - 0.0015, ym);
+	lm[54] = nearestSkin(mw + 0.0015, ym);
+	const double ux[5] = {-0.62, -0.25, 0, 0.25, 0.62};
+	for (int i = 0; i < 5; ++i) {
+		lm[49 + i] = nearestSkin(ux[i] * mw, yU(ux[i] * mw) - 0.0008);
+		lm[59 - i] = nearestSkin(ux[i] * mw, yL(ux[i] * mw) + 0.0008);
+	}
+	const Slit &m = mouth_;
+	lm[60] = grid(m.row, m.c0);
+	lm[61] = upperAt(m, 0.25);
+	lm[62] = upperAt(m, 0.5);
+	lm[63] = upperAt(m, 0.75);
+	lm[64] = grid(m.row, m.c1);
+	lm[65] = lowerAt(m, 0.75);
+	lm[66] = lowerAt(m, 0.5);
+	lm[67] = lowerAt(m, 0.25);
+}
+
+ProceduralHead HeadBuilder::build()
+{
+	eyeX_ = 0.0315 * s_.eyeSpacing * s_.headScale;
+	eyeY_ = 0.0;
+	eyeHalfW_ = 0.0145 * s_.eyeScale * s_.headScale;
+	eyeRadius_ = 0.0120 * std::sqrt(s_.eyeScale) * s_.headScale;
+	mouthY_ = -0.066 * s_.headScale;
+	mouthHalfW_ = 0.0245 * s_.lipScale * s_.headScale;
+
+	buildSkin();
+	/* Skin quads; slits are cut afterwards by redirecting the quads below a slit to the lower side. */
+	openEyes();
+	buildMouth(); /* cuts the mouth slit (no triangles reference it yet) and sews the bag */
+
+	auto lowerSide = [this](int r, int c) -> uint32_t {
+		const Slit *slits[3] = {&eye_[0], &eye_[1], &mouth_};
+		int cc = ((c % columns_) + columns_) % columns_;
+		for (const Slit *sl : slits)
+			if (sl->row == r && cc > sl->c0 && cc < sl->c1)
+				return sl->lower[cc - sl->c0 - 1];
+		return grid(r, cc);
+	};
+	for (int c = 0; c < columns_; ++c)
+		tri(topPole_, grid(0, c), grid(0, c + 1), Material::Skin);
+	for (int r = 0; r + 1 < rings_; ++r)
+		for (int c = 0; c < columns_; ++c) {
+			uint32_t a = lowerSide(r, c), b = grid(r + 1, c), cc = lowerSide(r, c + 1), d = grid(r + 1, c + 1);
+			tri(a, b, cc, Material::Skin);
+			tri(cc, b, d, Material::Skin);
+		}
+	for (int c = 0; c < columns_; ++c)
+		tri(bottomPole_, grid(rings_ - 1, c + 1), grid(rings_ - 1, c), Material::Skin);
+
+	colourSkin();
+	buildEye(0);
+	buildEye(1);
+	buildTeeth(true);
+	buildTeeth(false);
+	buildNeck();
+	pickLandmarks();
+
+	/* Skin triangles take their material from their vertices (lips, brows, hair, lashes). */
+	for (size_t t = 0; t < head_.mesh.triangles.size(); ++t) {
+		if (head_.mesh.materials[t] != static_cast<uint8_t>(Material::Skin))
+			continue;
+		const auto &tr = head_.mesh.triangles[t];
+		head_.mesh.materials[t] = static_cast<uint8_t>(vmat_[tr[0]] == Material::Eyelash ? vmat_[tr[1]] : vmat_[tr[0]]);
+	}
+	Mesh &m = head_.mesh;
+	m.positions.resize(pos_.size());
+	m.colors = rgb_;
+	for (size_t i = 0; i < pos_.size(); ++i)
+		m.positions[i] = {static_cast<float>(pos_[i][0]), static_cast<float>(pos_[i][1]), static_cast<float>(pos_[i][2])};
+	for (int e = 0; e < 2; ++e)
+		head_.eyeCentreM[e] = {static_cast<float>(eyeCentre_[e][0]), static_cast<float>(eyeCentre_[e][1]),
+				       static_cast<float>(eyeCentre_[e][2])};
+	return std::move(head_);
+}
+
+} /* namespace */
+
+HeadStyle humanHeadStyle()
+{
+	return HeadStyle{};
+}
+
+HeadStyle stylisedHeadStyle()
+{
+	HeadStyle s;
+	s.name = "pip";
+	s.rows = 120;
+	s.columns = 128;
+	s.widthScale = 1.08f;
+	s.jawWidth = 0.86f;
+	s.eyeScale = 1.35f;
+	s.eyeSpacing = 1.08f;
+	s.noseScale = 0.55f;
+	s.lipScale = 0.85f;
+	s.hairVolumeM = 0.012f;
+	s.hairlineY = 0.055f;
+	s.skinRgb = {0.75f, 0.52f, 0.40f};
+	s.cheekRgb = {0.85f, 0.36f, 0.32f};
+	s.lipRgb = {0.62f, 0.16f, 0.20f};
+	s.hairRgb = {0.55f, 0.14f, 0.03f};
+	s.browRgb = {0.35f, 0.08f, 0.02f};
+	s.irisRgb = {0.05f, 0.18f, 0.45f};
+	return s;
+}
+
+ProceduralHead makeProceduralHead(const HeadStyle &style)
+{
+	return HeadBuilder(style).build();
+}
+
+} /* namespace facekiosk::pipeline */

@@ -1,0 +1,57 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "pipeline/mesh.h"
+
+namespace facekiosk::pipeline {
+
+/**
+ * \brief The look of a procedural head: proportions, resolution and colours (linear RGB).
+ *
+ * Two presets ship: humanHeadStyle() (the synthetic visitor and the default "ada" avatar) and
+ * stylisedHeadStyle() (the cartoon default avatar "pip"). Lengths are metres.
+ */
+struct HeadStyle {
+	std::string name = "ada";
+	int rows = 150;    /* latitude rings of the skin (denser over the face) */
+	int columns = 160; /* vertices per ring (denser over the face) */
+	float headScale = 1.0f;
+	float widthScale = 1.0f;  /* x */
+	float jawWidth = 1.0f;    /* lower-face width factor */
+	float eyeScale = 1.0f;    /* eye opening and eyeball size */
+	float eyeSpacing = 1.0f;
+	float noseScale = 1.0f;
+	float lipScale = 1.0f;
+	float hairVolumeM = 0.0045f;
+	float hairlineY = 0.068f;  /* front hairline height above eye level */
+	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
+	std::array<float, 3> cheekRgb{0.66f, 0.33f, 0.27f};
+	std::array<float, 3> lipRgb{0.52f, 0.19f, 0.17f};
+	std::array<float, 3> hairRgb{0.032f, 0.018f, 0.011f};
+	std::array<float, 3> browRgb{0.035f, 0.02f, 0.012f};
+	std::array<float, 3> irisRgb{0.13f, 0.22f, 0.09f};
+};
+
+HeadStyle humanHeadStyle();
+HeadStyle stylisedHeadStyle();
+
+/**
+ * \brief A generated head: one mesh (skin with eye and mouth openings, eyelids, a mouth-interior bag,
+ * eyeballs with iris and pupil, teeth; Mesh::materials tags each triangle with a pipeline::Material)
+ * and the vertex index of each iBUG-68 landmark on it.
+ *
+ * Frame, metres: origin between the eyes at eye level inside the head, x = the subject's left,
+ * y up, z out of the face (ICT's axes); the neck hangs below.
+ */
+struct ProceduralHead {
+	Mesh mesh;
+	std::array<uint32_t, 68> landmarks{};
+	std::array<float, 3> eyeCentreM[2]{}; /* right (x < 0), left eyeball centres */
+};
+
+ProceduralHead makeProceduralHead(const HeadStyle &style);
+
+} /* namespace facekiosk::pipeline */
