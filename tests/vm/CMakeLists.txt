@@ -11,3 +11,14 @@ if(TARGET facekiosk_emulator_usbip)
 		LABELS unit
 		TIMEOUT 60)
 endif()
+
+# The boot test: one QEMU boot of the cached guest image runs every check (tests/vm/guest-run.sh).
+# Not in driver-only builds (it packages the whole appliance). RUN_SERIAL: TCG wants both cores.
+if(NOT FACEKIOSK_DRIVER_ONLY AND TARGET facekiosk-usbip-kinect)
+	facekiosk_add_test(facekiosk-test-vm-boot
+		SOURCES vm_boot_test.cpp
+		LABELS vm
+		TIMEOUT 3600)
+	add_dependencies(facekiosk-test-vm-boot facekiosk-usbip-kinect)
+	set_tests_properties(facekiosk-test-vm-boot PROPERTIES RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# tests/vm/prepare.sh WORKDIR USBIP_SERVER: everything the boot test needs before QEMU starts.
+#   1. the .deb: $FACEKIOSK_VM_DEB if set, else packaging/build-deb.sh into WORKDIR/deb
+#   2. the guest image (build-image.sh, cached outside the checkout)
+#   3. gpio-sim.ko for the guest kernel (build-gpio-sim.sh, cached)
+#   4. WORKDIR/share, the guest's 9p share: the .deb, guest-run.sh, the USB/IP server, gpio-sim.ko
+# Writes WORKDIR/prepare.env (image=..., kver=...) and the duration of each step to WORKDIR/timings.txt.
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+top=$(cd "$here/../.." && pwd)
+work=$(realpath -m "${1:?usage: prepare.sh WORKDIR USBIP_SERVER}")
+server=${2:?usage: prepare.sh WORKDIR USBIP_SERVER}
+mkdir -p "$work"
+: > "$work/timings.txt"
+timed() { # label command...
+	local t0=$SECONDS
+	"${@:2}"
+	echo "$1 $((SECONDS - t0)) s" >> "$work/timings.txt"
+}
+
+if [ -n "${FACEKIOSK_VM_DEB:-}" ]; then
+	deb=$FACEKIOSK_VM_DEB
+else
+	timed build-deb "$top/packaging/build-deb.sh" "$work/deb" > "$work/build-deb.log" 2>&1 ||
+		{ tail -30 "$work/build-deb.log" >&2; exit 1; }
+	deb=$(ls "$work"/deb/facekiosk_*.deb | grep -v dbgsym | head -1)
+fi
+timed build-image "$here/build-image.sh" "$deb" > "$work/build-image.out" 2> "$work/build-image.log" ||
+	{ tail -30 "$work/build-image.log" >&2; exit 1; }
+image=$(tail -1 "$work/build-image.out")
+kver=$(cat "$image/kver")
+timed build-gpio-sim "$here/build-gpio-sim.sh" "$kver" > "$work/gpio-sim.out" 2> "$work/gpio-sim.log" ||
+	{ tail -30 "$work/gpio-sim.log" >&2; exit 1; }
+ko=$(tail -1 "$work/gpio-sim.out")
+
+share=$work/share
+rm -rf "$share"
+mkdir -p "$share/out"
+cp "$deb" "$share/"
+cp "$here/guest-run.sh" "$share/guest-run.sh"
+cp "$server" "$share/facekiosk-usbip-kinect"
+cp "$ko" "$share/gpio-sim.ko"
+printf 'image=%s\nkver=%s\ndeb=%s\n' "$image" "$kver" "$deb" > "$work/prepare.env"
+cat "$work/timings.txt"
