@@ -1,0 +1,210 @@
+#include "pipeline/face/expression.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+/*
+ * The population prior: the ICT-FaceKit generic face measured with these definitions (frontal, neutral and
+ * each shape at weight 1; see docs/pipeline.md for how). Real neutral faces spread around these
+ * (FACE_DATA.md: brow-eye 0.41-0.71), which the person's own samples correct after a few seconds.
+ */
+using M = Measurement;
+constexpr std::array<ShapeDrive, 26> kDrives = {{
+	{"jawOpen", M::MouthOpen, +1},
+	{"eyeBlink_L", M::EyelidL, -1},
+	{"eyeBlink_R", M::EyelidR, -1},
+	{"eyeWide_L", M::EyelidL, +1},
+	{"eyeWide_R", M::EyelidR, +1},
+	{"browDown_L", M::BrowEyeL, -1},
+	{"browDown_R", M::BrowEyeR, -1},
+	{"browInnerUp_L", M::BrowInnerL, +1},
+	{"browInnerUp_R", M::BrowInnerR, +1},
+	{"browOuterUp_L", M::BrowOuterL, +1},
+	{"browOuterUp_R", M::BrowOuterR, +1},
+	{"mouthSmile_L", M::CornerL, -1},
+	{"mouthSmile_R", M::CornerR, -1},
+	{"mouthFrown_L", M::CornerL, +1},
+	{"mouthFrown_R", M::CornerR, +1},
+	{"mouthStretch_L", M::HalfWidthL, +1},
+	{"mouthStretch_R", M::HalfWidthR, +1},
+	{"mouthPucker", M::MouthWidth, -1},
+	{"mouthLeft", M::MouthShiftX, +1},
+	{"mouthRight", M::MouthShiftX, -1},
+	{"jawLeft", M::LipOffsetX, +1},
+	{"jawRight", M::LipOffsetX, -1},
+	{"noseSneer_L", M::NostrilL, -1},
+	{"noseSneer_R", M::NostrilR, -1},
+	{"mouthUpperUp_L", M::UpperLipL, -1},
+	{"mouthUpperUp_R", M::UpperLipR, -1},
+}};
+
+float lerp(float a, float b, float t) { return a + (b - a) * t; }
+
+} /* namespace */
+
+std::array<MeasurementConfig, kMeasurementCount> ExpressionOptions::defaultMeasurementConfigs()
+{
+	std::array<MeasurementConfig, kMeasurementCount> c{};
+	auto set = [&](M m, RangeKind k, float rest, float low, float high) { c[size_t(m)] = {k, {rest, low, high}}; };
+	set(M::MouthOpen, RangeKind::UniUp, 0.021f, 0.02f, 0.888f);
+	set(M::MouthWidth, RangeKind::Bi, 1.375f, 0.252f, 0.216f);
+	set(M::LipOffsetX, RangeKind::Bi, 0.0f, 0.168f, 0.168f);
+	set(M::BrowEyeL, RangeKind::Bi, 0.695f, 0.063f, 0.147f);
+	set(M::BrowEyeR, RangeKind::Bi, 0.695f, 0.063f, 0.147f);
+	set(M::BrowInnerL, RangeKind::Bi, 0.720f, 0.048f, 0.118f);
+	set(M::BrowInnerR, RangeKind::Bi, 0.720f, 0.048f, 0.118f);
+	set(M::BrowOuterL, RangeKind::Bi, 0.479f, 0.030f, 0.143f);
+	set(M::BrowOuterR, RangeKind::Bi, 0.479f, 0.030f, 0.143f);
+	set(M::EyelidL, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
+	set(M::EyelidR, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
+	set(M::NostrilL, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
+	set(M::NostrilR, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
+	set(M::CornerL, RangeKind::Bi, 0.046f, 0.233f, 0.115f);
+	set(M::CornerR, RangeKind::Bi, 0.046f, 0.233f, 0.115f);
+	set(M::HalfWidthL, RangeKind::Bi, 0.687f, 0.126f, 0.190f);
+	set(M::HalfWidthR, RangeKind::Bi, 0.687f, 0.126f, 0.190f);
+	set(M::MouthShiftX, RangeKind::Bi, 0.0f, 0.10f, 0.10f);
+	set(M::UpperLipL, RangeKind::Bi, 0.331f, 0.119f, 0.040f);
+	set(M::UpperLipR, RangeKind::Bi, 0.331f, 0.119f, 0.040f);
+	return c;
+}
+
+std::span<const ShapeDrive> shapeDrives() { return kDrives; }
+
+void ExpressionEstimator::configure(const ExpressionOptions &options)
+{
+	options_ = options;
+	for (auto &s : sets_)
+		s.configure(options_.samples);
+	scratch_.assign(size_t(options_.samples.capacity), Sample{});
+	for (size_t i = 0; i < kDrives.size(); ++i)
+		driveIndex_[i] = int(blendshapeIndex(kDrives[i].shape).value_or(0));
+	reset();
+}
+
+void ExpressionEstimator::reset()
+{
+	for (auto &s : sets_)
+		s.reset();
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		const PriorRange &p = options_.measurements[size_t(i)].prior;
+		ranges_[size_t(i)] = {p.rest, p.rest - p.lowSpan, p.rest + p.highSpan};
+		runMin_[size_t(i)] = runMax_[size_t(i)] = runMedian_[size_t(i)] = p.rest;
+	}
+	normalised_.fill(0.0f);
+	weights_.fill(0.0f);
+	raw_.fill(0.0f);
+	frames_ = 0;
+	ownWeight_ = 0.0;
+}
+
+void ExpressionEstimator::estimateRanges() noexcept
+{
+	const float a = std::clamp(float((ownWeight_ - options_.ownWeightStart) /
+					 std::max(1e-3f, options_.ownWeightFull - options_.ownWeightStart)),
+				   0.0f, 1.0f);
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		const MeasurementConfig &cfg = options_.measurements[size_t(i)];
+		const PriorRange &p = cfg.prior;
+		float rest = p.rest, low = p.lowSpan, high = p.highSpan;
+		bool learned = false;
+		if (options_.estimator == RangeEstimator::Paper) {
+			const auto samples = sets_[size_t(i)].samples();
+			if (cfg.kind == RangeKind::Bi) {
+				const BiRange b = estimateBidirectional(samples, scratch_);
+				if (b.valid) {
+					rest = b.rest;
+					low = b.rest - b.min;
+					high = b.max - b.rest;
+					learned = true;
+				}
+			} else {
+				const UniRange u = estimateUnidirectional(samples, options_.range);
+				if (u.valid) {
+					learned = true;
+					if (cfg.kind == RangeKind::UniUp) {
+						rest = u.min;
+						high = u.max - u.min;
+					} else {
+						rest = u.max;
+						low = u.max - u.min;
+					}
+				}
+			}
+		} else {
+			rest = runMedian_[size_t(i)];
+			low = rest - runMin_[size_t(i)];
+			high = runMax_[size_t(i)] - rest;
+			if (options_.estimator == RangeEstimator::RunningMinMax && cfg.kind != RangeKind::Bi) {
+				if (cfg.kind == RangeKind::UniUp)
+					rest = runMin_[size_t(i)], high = runMax_[size_t(i)] - rest;
+				else
+					rest = runMax_[size_t(i)], low = rest - runMin_[size_t(i)];
+			}
+			learned = true;
+		}
+		if (!learned) {
+			rest = p.rest, low = p.lowSpan, high = p.highSpan;
+		}
+		/* Never trust a span narrower than part of the population's: it would amplify noise. */
+		low = std::max(low, options_.minSpanFraction * p.lowSpan);
+		high = std::max(high, options_.minSpanFraction * p.highSpan);
+		rest = lerp(p.rest, rest, a);
+		low = lerp(p.lowSpan, low, a);
+		high = lerp(p.highSpan, high, a);
+		ranges_[size_t(i)] = {rest, rest - low, rest + high};
+	}
+}
+
+void ExpressionEstimator::update(const Measurements &m, float sampleWeight) noexcept
+{
+	const bool paper = options_.estimator == RangeEstimator::Paper;
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		const float g = m[size_t(i)];
+		if (paper) {
+			sets_[size_t(i)].add(g, sampleWeight);
+			continue;
+		}
+		float &mn = runMin_[size_t(i)], &mx = runMax_[size_t(i)], &med = runMedian_[size_t(i)];
+		if (frames_ == 0)
+			mn = mx = med = g;
+		/* streaming median by a fixed-step sign update (O(1) memory, as a remedian) */
+		med += 0.002f * (g > med ? 1.0f : -1.0f) + 0.02f * (g - med) * (frames_ < 30);
+		mn = std::min(mn, g);
+		mx = std::max(mx, g);
+		if (options_.estimator == RangeEstimator::MedianDecay) {
+			mn += (med - mn) * options_.decayPerUpdate;
+			mx += (med - mx) * options_.decayPerUpdate;
+		}
+	}
+	ownWeight_ += options_.samples.weighting ? std::clamp(sampleWeight, 0.0f, 1.0f) : 1.0f;
+	if (frames_ % std::max(1, options_.rangeUpdateInterval) == 0)
+		estimateRanges();
+	++frames_;
+
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		const Range &r = ranges_[size_t(i)];
+		const float g = m[size_t(i)];
+		float n = g >= r.rest ? (r.high > r.rest ? (g - r.rest) / (r.high - r.rest) : 0.0f)
+				      : (r.rest > r.low ? (g - r.rest) / (r.rest - r.low) : 0.0f);
+		n = std::clamp(n, -1.0f, 1.0f);
+		const float dz = options_.deadZone;
+		const float mag = std::max(0.0f, (std::fabs(n) - dz) / (1.0f - dz));
+		normalised_[size_t(i)] = std::copysign(mag, n);
+	}
+	raw_.fill(0.0f);
+	for (size_t k = 0; k < kDrives.size(); ++k) {
+		const ShapeDrive &d = kDrives[k];
+		const float v = std::clamp(d.gain * float(d.side) * normalised_[size_t(d.measurement)], 0.0f, 1.0f);
+		raw_[size_t(driveIndex_[k])] = std::max(raw_[size_t(driveIndex_[k])], v);
+	}
+	const float s = frames_ == 1 ? 1.0f : options_.smoothing;
+	for (size_t i = 0; i < kBlendshapeCount; ++i)
+		weights_[i] += s * (raw_[i] - weights_[i]);
+}
+
+} /* namespace facekiosk::pipeline */

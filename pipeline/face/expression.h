@@ -1,0 +1,101 @@
+#pragma once
+
+#include <array>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "pipeline/blendshapes.h"
+#include "pipeline/face/measurements.h"
+#include "pipeline/face/sample_set.h"
+
+namespace facekiosk::pipeline {
+
+/** \brief How a measurement's range is estimated (paper 3.2.2). */
+enum class RangeKind {
+	UniUp,   /* unidirectional, rest at the low end (mouth opening) */
+	UniDown, /* unidirectional, rest at the high end (eye closing) */
+	Bi,      /* bidirectional around a rest value */
+};
+
+/** \brief A population prior: the neutral value and how far a full expression moves it either way. */
+struct PriorRange {
+	float rest = 0.0f;
+	float lowSpan = 0.1f;
+	float highSpan = 0.1f;
+};
+
+struct MeasurementConfig {
+	RangeKind kind = RangeKind::Bi;
+	PriorRange prior;
+};
+
+/** \brief One row of the measurement-to-blendshape table: shape = gain * max(0, side * normalised). */
+struct ShapeDrive {
+	std::string_view shape;
+	Measurement measurement;
+	int side; /* +1: the measurement above rest drives the shape; -1: below rest */
+	float gain = 1.0f;
+};
+
+/** \brief The range estimator (ablation): the paper's, a running min/max, or OpenSeeFace-style. */
+enum class RangeEstimator { Paper, RunningMinMax, MedianDecay };
+
+struct ExpressionOptions {
+	SampleSetOptions samples;
+	RangeOptions range;
+	RangeEstimator estimator = RangeEstimator::Paper;
+	float ownWeightStart = 30.0f;  /* sample weight before which only the prior counts (~1 s at 30 fps) */
+	float ownWeightFull = 150.0f;  /* sample weight from which only the person's own ranges count (~5 s) */
+	float minSpanFraction = 0.6f;  /* a learned span never shrinks below this share of the prior span */
+	float deadZone = 0.06f;        /* normalised values below this read as 0 (landmark noise at rest) */
+	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
+	int rangeUpdateInterval = 2;   /* frames between range re-estimations (the bidirectional merge is O(n^2)) */
+	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
+	std::array<MeasurementConfig, kMeasurementCount> measurements = defaultMeasurementConfigs();
+
+	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs();
+};
+
+/** \brief The measurement-to-blendshape table (docs/pipeline.md). */
+std::span<const ShapeDrive> shapeDrives();
+
+/**
+ * \brief One person's expression state: a sample set per measurement, its range, and the blendshape
+ * weights. configure() allocates; update() does not. \context pipeline thread
+ */
+class ExpressionEstimator
+{
+public:
+	void configure(const ExpressionOptions &options);
+	/** \brief Forget everything learned (a new person). */
+	void reset();
+	/** \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. */
+	void update(const Measurements &m, float sampleWeight) noexcept;
+	const BlendshapeWeights &weights() const { return weights_; }
+	/** \brief The signed normalised value of each measurement in [-1, 1] from the last update. */
+	const std::array<float, kMeasurementCount> &normalised() const { return normalised_; }
+	struct Range {
+		float rest, low, high; /* absolute values: low <= rest <= high */
+	};
+	const std::array<Range, kMeasurementCount> &ranges() const { return ranges_; }
+	const SampleSet &sampleSet(Measurement m) const { return sets_[size_t(m)]; }
+
+private:
+	void estimateRanges() noexcept;
+
+	ExpressionOptions options_;
+	std::array<SampleSet, kMeasurementCount> sets_;
+	std::array<Range, kMeasurementCount> ranges_{};
+	std::array<float, kMeasurementCount> normalised_{};
+	/* RunningMinMax / MedianDecay state */
+	std::array<float, kMeasurementCount> runMin_{}, runMax_{}, runMedian_{};
+	std::vector<Sample> scratch_;
+	BlendshapeWeights weights_{};
+	BlendshapeWeights raw_{};
+	std::array<int, 64> driveIndex_{};
+	int frames_ = 0;
+	double ownWeight_ = 0.0;
+};
+
+} /* namespace facekiosk::pipeline */

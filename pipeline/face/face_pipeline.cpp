@@ -1,0 +1,709 @@
+#include "pipeline/face/face_pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/face/generic_face.h"
+#include "pipeline/face/measurements.h"
+#include "pipeline/face/stage.h"
+#include "pipeline/log.h"
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+constexpr int kMaxRegions = 16;
+constexpr float kFaceWidthM = 0.15f; /* ear-to-ear width of the face box dlib's detector draws, roughly */
+
+struct Track {
+	bool active = false;
+	bool seen = false; /* has produced a pose or landmarks at least once */
+	int id = 0;
+	int missed = 0;
+	int region = -1; /* head region index this frame, -1 none */
+	HeadRegion lastRegion;
+	bool poseValid = false;
+	HeadPose rawPose, pose;
+	NearestReference reference;
+	bool degraded = false;
+	/* landmarks */
+	bool haveFace = false;
+	bool faceFound = false;
+	PixelRect faceBox;
+	std::array<float, 4> boxRel{};
+	int sinceDetect = 0;
+	LandmarkPoints points{};
+	Landmarks lm;
+	Measurements meas{};
+	bool measValid = false;
+	float sampleW = 0.0f;
+	cv::Mat rvec, tvec;
+	bool pnpValid = false;
+	ExpressionEstimator expr;
+};
+
+PixelRect landmarkBounds(const LandmarkPoints &p)
+{
+	float x0 = p[0].x(), x1 = x0, y0 = p[0].y(), y1 = y0;
+	for (const auto &q : p) {
+		x0 = std::min(x0, q.x());
+		x1 = std::max(x1, q.x());
+		y0 = std::min(y0, q.y());
+		y1 = std::max(y1, q.y());
+	}
+	return {int(x0), int(y0), int(x1) + 1, int(y1) + 1};
+}
+
+PixelRect expand(const PixelRect &r, float f, int w, int h)
+{
+	const int dx = int(r.width() * f), dy = int(r.height() * f);
+	return {std::max(0, r.x0 - dx), std::max(0, r.y0 - dy), std::min(w, r.x1 + dx), std::min(h, r.y1 + dy)};
+}
+
+float iou(const PixelRect &a, const PixelRect &b)
+{
+	const int x0 = std::max(a.x0, b.x0), y0 = std::max(a.y0, b.y0);
+	const int x1 = std::min(a.x1, b.x1), y1 = std::min(a.y1, b.y1);
+	if (x1 <= x0 || y1 <= y0)
+		return 0.0f;
+	const float inter = float(x1 - x0) * float(y1 - y0);
+	return inter / (float(a.width()) * a.height() + float(b.width()) * b.height() - inter);
+}
+
+} /* namespace */
+
+struct FaceFrameContext {
+	const FaceFrame *frame = nullptr;
+	bool depth = false;
+	std::array<HeadRegion, kMaxRegions> regions{};
+	int regionCount = 0;
+};
+
+struct FacePipeline::Impl {
+	FacePipelineOptions options;
+	std::unique_ptr<LandmarkDetector> detector;
+	HeadSegmenter segmenter;
+	NearestReference genericHead;
+	Eigen::Vector3f genericCentroid{0, 0, 0};
+	std::array<Track, kMaxPeople> tracks;
+	std::vector<Eigen::Vector3f> cloud;
+	cv::Mat gray;
+	cv::Mat objectPoints, imagePoints, cameraMatrix;
+	std::array<PixelRect, 8> faces{};
+	FaceFrameContext ctx;
+	FaceResult result;
+	int nextId = 1;
+	int rgbDetectCounter = 0;
+	int selectedId = 0;
+	std::array<std::unique_ptr<FaceStage>, kFaceStageCount> stages;
+
+	Track *find(int id)
+	{
+		for (auto &t : tracks)
+			if (t.active && t.id == id)
+				return &t;
+		return nullptr;
+	}
+	const Track *find(int id) const { return const_cast<Impl *>(this)->find(id); }
+
+	Track *newTrack()
+	{
+		for (auto &t : tracks) {
+			if (t.active)
+				continue;
+			t.active = true;
+			t.seen = false;
+			t.id = nextId++;
+			t.missed = 0;
+			t.region = -1;
+			t.poseValid = false;
+			t.haveFace = false;
+			t.faceFound = false;
+			t.sinceDetect = 0;
+			t.measValid = false;
+			t.pnpValid = false;
+			t.lm.valid = false;
+			t.expr.reset(); /* a new person: the sample sets start from the population prior */
+			return &t;
+		}
+		return nullptr;
+	}
+
+	void associate() noexcept;
+	void collectCloud(const Track &t, int maxPoints) noexcept;
+	void poseTrack(Track &t) noexcept;
+	void landmarkTrack(Track &t) noexcept;
+	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
+	bool liftWithDepth(Track &t) noexcept;
+	bool liftWithPnp(Track &t) noexcept;
+	void detectNewFacesRgb() noexcept;
+	void fixSelection() noexcept;
+};
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/* Each stage runs its step for every person; FacePipeline times the calls. */
+class LambdaStage final : public FaceStage
+{
+public:
+	using Fn = void (*)(FacePipeline::Impl &, FaceFrameContext &);
+	LambdaStage(std::string_view name, std::chrono::microseconds budget, FacePipeline::Impl &impl, Fn fn)
+		: name_(name), budget_(budget), impl_(impl), fn_(fn)
+	{
+	}
+	std::string_view name() const override { return name_; }
+	std::chrono::microseconds budget() const override { return budget_; }
+	int configure(int, int) override { return 0; }
+	StageResult process(FaceFrameContext &ctx) noexcept override
+	{
+		fn_(impl_, ctx);
+		return StageResult::Ok;
+	}
+
+private:
+	std::string_view name_;
+	std::chrono::microseconds budget_;
+	FacePipeline::Impl &impl_;
+	Fn fn_;
+};
+
+} /* namespace */
+
+void FacePipeline::Impl::associate() noexcept
+{
+	for (auto &t : tracks)
+		t.region = -1;
+	if (ctx.depth) {
+		/* Greedy nearest-centroid matching of heads to tracks. */
+		std::array<bool, kMaxRegions> used{};
+		for (;;) {
+			float best = options.trackMatchDistanceM;
+			int bt = -1, br = -1;
+			for (int i = 0; i < kMaxPeople; ++i) {
+				const Track &t = tracks[size_t(i)];
+				if (!t.active || t.region >= 0)
+					continue;
+				for (int r = 0; r < ctx.regionCount; ++r) {
+					if (used[size_t(r)])
+						continue;
+					const float d = (ctx.regions[size_t(r)].centroidM - t.lastRegion.centroidM).norm();
+					if (d < best) {
+						best = d;
+						bt = i;
+						br = r;
+					}
+				}
+			}
+			if (bt < 0)
+				break;
+			tracks[size_t(bt)].region = br;
+			used[size_t(br)] = true;
+		}
+		for (int r = 0; r < ctx.regionCount; ++r) {
+			if (used[size_t(r)])
+				continue;
+			Track *t = newTrack();
+			if (!t)
+				break;
+			t->region = r;
+		}
+	}
+	for (auto &t : tracks) {
+		if (!t.active)
+			continue;
+		if (t.region >= 0) {
+			t.missed = 0;
+			t.lastRegion = ctx.regions[size_t(t.region)];
+		} else if (ctx.depth && ++t.missed > options.maxMissedFrames) {
+			t.active = false;
+		}
+	}
+}
+
+void FacePipeline::Impl::collectCloud(const Track &t, int maxPoints) noexcept
+{
+	cloud.clear();
+	const HeadRegion &r = ctx.regions[size_t(t.region)];
+	const CameraIntrinsics &K = options.intrinsics;
+	const float cellPixels = float(options.segmenter.gridStep * options.segmenter.gridStep);
+	const int stride = std::max(1, int(std::ceil(std::sqrt(r.cells * cellPixels / float(maxPoints)))));
+	const uint16_t *depth = ctx.frame->depthMm;
+	const int w = ctx.frame->width;
+	for (int v = r.box.y0; v < r.box.y1; v += stride) {
+		for (int u = r.box.x0; u < r.box.x1; u += stride) {
+			const uint16_t d = depth[size_t(v) * w + u];
+			if (!d || !segmenter.contains(r, u, v) || std::fabs(float(d) - r.depthMm) > 250.0f)
+				continue;
+			if (int(cloud.size()) >= maxPoints)
+				return;
+			const float z = d * 0.001f;
+			cloud.emplace_back((u - K.cx) * z / K.fx, -(v - K.cy) * z / K.fy, z);
+		}
+	}
+}
+
+void FacePipeline::Impl::poseTrack(Track &t) noexcept
+{
+	if (t.region < 0)
+		return;
+	const IcpOptions &io = options.icp;
+	if (!t.poseValid) {
+		/* First frame of a person: fit the generic head, coarse to fine, then keep this frame as reference. */
+		collectCloud(t, io.maxDataPoints * 2);
+		if (cloud.size() < 50)
+			return;
+		Eigen::Vector3f c = Eigen::Vector3f::Zero();
+		for (const auto &p : cloud)
+			c += p;
+		c /= float(cloud.size());
+		HeadPose pose;
+		pose.translationM = c - genericCentroid;
+		const float rejects[3] = {io.firstFrameRejectM, 0.5f * io.firstFrameRejectM, io.rejectDistanceM};
+		for (float rej : rejects)
+			alignIcp(cloud, genericHead, io.firstFrameIterations / 3 + 1, rej, io, &pose);
+		collectCloud(t, io.maxReferencePoints);
+		const Eigen::Matrix3f Rt = pose.rotation.transpose();
+		for (auto &p : cloud)
+			p = Rt * (p - pose.translationM);
+		if (t.reference.build(cloud, io) < 0)
+			return;
+		t.rawPose = t.pose = pose;
+		t.poseValid = true;
+		t.seen = true;
+		return;
+	}
+	collectCloud(t, io.maxDataPoints);
+	if (cloud.size() < 30)
+		return;
+	HeadPose pose = t.rawPose;
+	const IcpResult r = alignIcp(cloud, t.reference, io.maxIterations, io.rejectDistanceM, io, &pose);
+	if (r.inliers < int(cloud.size()) / 3)
+		return; /* lost this frame: hold the pose */
+	t.rawPose = pose;
+	const float a = std::clamp(options.poseSmoothing, 0.0f, 1.0f);
+	t.pose.translationM += a * (pose.translationM - t.pose.translationM);
+	const Eigen::Quaternionf q0(t.pose.rotation), q1(pose.rotation);
+	t.pose.rotation = q0.slerp(a, q1).normalized().toRotationMatrix();
+}
+
+bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept
+{
+	const GrayView img{gray.data, gray.cols, gray.rows, int(gray.step)};
+	auto validate = [&]() {
+		const PixelRect b = landmarkBounds(t.points);
+		const int cx = (b.x0 + b.x1) / 2, cy = (b.y0 + b.y1) / 2;
+		if (cx < roi.x0 || cx >= roi.x1 || cy < roi.y0 || cy >= roi.y1)
+			return false;
+		if (expectedPx > 0 && (b.width() < 0.35f * expectedPx || b.width() > 2.5f * expectedPx))
+			return false;
+		return b.width() > 8 && b.height() > 8;
+	};
+	auto detect = [&]() {
+		const int n = detector->detectFaces(img, roi, expectedPx, faces);
+		if (n <= 0)
+			return false;
+		/* The largest face: in a head region there is one person. */
+		int best = 0;
+		for (int i = 1; i < n; ++i)
+			if (faces[size_t(i)].width() > faces[size_t(best)].width())
+				best = i;
+		const PixelRect box = faces[size_t(best)];
+		if (!detector->fit(img, box, &t.points))
+			return false;
+		const PixelRect lb = landmarkBounds(t.points);
+		const float lw = float(std::max(1, lb.width())), lh = float(std::max(1, lb.height()));
+		t.boxRel = {(box.x0 - lb.x0) / lw, (box.y0 - lb.y0) / lh, (box.x1 - lb.x1) / lw, (box.y1 - lb.y1) / lh};
+		t.faceBox = box;
+		t.sinceDetect = 0;
+		return validate();
+	};
+	++t.sinceDetect;
+	if (t.haveFace && t.sinceDetect < options.redetectEveryFrames) {
+		/* Track: the box follows the last landmarks with the offsets measured at the last detection. */
+		const PixelRect lb = landmarkBounds(t.points);
+		const float lw = float(lb.width()), lh = float(lb.height());
+		const PixelRect box{lb.x0 + int(t.boxRel[0] * lw), lb.y0 + int(t.boxRel[1] * lh), lb.x1 + int(t.boxRel[2] * lw),
+				    lb.y1 + int(t.boxRel[3] * lh)};
+		if (detector->fit(img, box, &t.points) && validate()) {
+			t.faceBox = box;
+			return true;
+		}
+	}
+	t.haveFace = detect();
+	return t.haveFace;
+}
+
+bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
+{
+	const CameraIntrinsics &K = options.intrinsics;
+	const uint16_t *depth = ctx.frame->depthMm;
+	const int w = ctx.frame->width, h = ctx.frame->height, r = options.landmarkDepthRadius;
+	std::array<float, kLandmarkCount> z{};
+	std::array<float, kLandmarkCount> sorted{};
+	std::array<uint16_t, 121> win{};
+	int nValid = 0;
+	for (int i = 0; i < kLandmarkCount; ++i) {
+		const int u = int(std::lround(t.points[size_t(i)].x())), v = int(std::lround(t.points[size_t(i)].y()));
+		int n = 0;
+		for (int y = std::max(0, v - r); y <= std::min(h - 1, v + r); ++y)
+			for (int x = std::max(0, u - r); x <= std::min(w - 1, u + r); ++x)
+				if (const uint16_t d = depth[size_t(y) * w + x]; d && n < int(win.size()))
+					win[size_t(n++)] = d;
+		if (n == 0) {
+			z[size_t(i)] = 0.0f;
+			continue;
+		}
+		std::nth_element(win.begin(), win.begin() + n / 2, win.begin() + n);
+		z[size_t(i)] = win[size_t(n / 2)];
+		sorted[size_t(nValid++)] = z[size_t(i)];
+	}
+	if (nValid < int(options.minValidDepthFraction * kLandmarkCount))
+		return false;
+	std::nth_element(sorted.begin(), sorted.begin() + nValid / 2, sorted.begin() + nValid);
+	const float faceMm = sorted[size_t(nValid / 2)];
+	int accepted = 0;
+	const Eigen::Matrix3f Rt = t.rawPose.rotation.transpose();
+	for (int i = 0; i < kLandmarkCount; ++i) {
+		float d = z[size_t(i)];
+		/* Holes and edges (a landmark on the background or a hand): use the face's depth. */
+		if (!d || std::fabs(d - faceMm) > 80.0f)
+			d = faceMm;
+		else
+			++accepted;
+		const float zm = d * 0.001f;
+		const Eigen::Vector2f &p = t.points[size_t(i)];
+		const Eigen::Vector3f cam((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
+		t.lm.headM[size_t(i)] = Rt * (cam - t.rawPose.translationM);
+	}
+	return accepted >= int(options.minValidDepthFraction * kLandmarkCount);
+}
+
+bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
+{
+	const CameraIntrinsics &K = options.intrinsics;
+	for (int i = 0; i < kLandmarkCount; ++i)
+		imagePoints.at<cv::Point2f>(i) = cv::Point2f(t.points[size_t(i)].x(), t.points[size_t(i)].y());
+	try {
+		if (!cv::solvePnP(objectPoints, imagePoints, cameraMatrix, cv::noArray(), t.rvec, t.tvec, t.pnpValid,
+				  cv::SOLVEPNP_ITERATIVE))
+			return false;
+	} catch (const cv::Exception &) {
+		return false;
+	}
+	t.pnpValid = true;
+	cv::Mat Rcv;
+	cv::Rodrigues(t.rvec, Rcv);
+	/* OpenCV's camera has y down: flip y on both sides (F R F, F t). */
+	const Eigen::Matrix3f F = Eigen::Vector3f(1, -1, 1).asDiagonal();
+	Eigen::Matrix3f R;
+	for (int a = 0; a < 3; ++a)
+		for (int b = 0; b < 3; ++b)
+			R(a, b) = float(Rcv.at<double>(a, b));
+	HeadPose pose;
+	pose.rotation = F * R * F;
+	pose.translationM = F * Eigen::Vector3f(float(t.tvec.at<double>(0)), float(t.tvec.at<double>(1)),
+						float(t.tvec.at<double>(2)));
+	if (!(pose.translationM.z() > 0.1f))
+		return false;
+	t.rawPose = pose;
+	if (!t.poseValid) {
+		t.pose = pose;
+		t.poseValid = true;
+	} else {
+		const float a = std::clamp(options.poseSmoothing, 0.0f, 1.0f);
+		t.pose.translationM += a * (pose.translationM - t.pose.translationM);
+		t.pose.rotation = Eigen::Quaternionf(t.pose.rotation).slerp(a, Eigen::Quaternionf(pose.rotation))
+					  .normalized()
+					  .toRotationMatrix();
+	}
+	/* Lift each landmark along its ray to the depth of the posed generic face. */
+	const Eigen::Matrix3f Rt = pose.rotation.transpose();
+	const auto &face = genericFace68();
+	for (int i = 0; i < kLandmarkCount; ++i) {
+		const float zm = (pose.rotation * face[size_t(i)] + pose.translationM).z();
+		const Eigen::Vector2f &p = t.points[size_t(i)];
+		const Eigen::Vector3f cam((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
+		t.lm.headM[size_t(i)] = Rt * (cam - pose.translationM);
+	}
+	return true;
+}
+
+void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
+{
+	t.faceFound = false;
+	t.measValid = false;
+	const int w = ctx.frame->width, h = ctx.frame->height;
+	bool lifted = false;
+	if (ctx.depth) {
+		if (t.region < 0)
+			return;
+		const HeadRegion &r = ctx.regions[size_t(t.region)];
+		const float expectedPx = kFaceWidthM * options.intrinsics.fx / std::max(0.3f, r.depthMm * 0.001f);
+		if (!fitFace(t, expand(r.box, 0.15f, w, h), expectedPx))
+			return;
+		t.faceFound = true;
+		t.degraded = false;
+		lifted = t.poseValid && liftWithDepth(t);
+		if (!lifted) /* too many holes at the landmarks: fall back to the RGB-only pose for this frame */
+			t.degraded = true;
+	} else {
+		const PixelRect roi = t.haveFace ? expand(t.faceBox, 0.5f, w, h) : PixelRect{0, 0, w, h};
+		if (!fitFace(t, roi, 0.0f)) {
+			if (++t.missed > options.maxMissedFrames)
+				t.active = false;
+			return;
+		}
+		t.missed = 0;
+		t.faceFound = true;
+		t.degraded = true;
+	}
+	if (!lifted && !liftWithPnp(t))
+		return;
+	t.seen = true;
+	t.lm.pixels = t.points;
+	t.lm.valid = true;
+	t.measValid = computeMeasurements(t.lm, &t.meas);
+	const Eigen::Matrix3f &R = t.rawPose.rotation;
+	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
+	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,
+				 options.normalAlpha);
+}
+
+void FacePipeline::Impl::detectNewFacesRgb() noexcept
+{
+	/* RGB-only: look for faces in the whole frame when nobody is tracked, or every N frames. */
+	bool anyFace = false;
+	for (const auto &t : tracks)
+		anyFace |= t.active && t.haveFace;
+	if (anyFace && ++rgbDetectCounter % std::max(1, options.redetectEveryFrames) != 0)
+		return;
+	const GrayView img{gray.data, gray.cols, gray.rows, int(gray.step)};
+	const int n = detector->detectFaces(img, PixelRect{0, 0, gray.cols, gray.rows}, 0.0f, faces);
+	for (int i = 0; i < n; ++i) {
+		bool known = false;
+		for (const auto &t : tracks)
+			known |= t.active && t.haveFace && iou(t.faceBox, faces[size_t(i)]) > 0.2f;
+		if (known)
+			continue;
+		Track *t = newTrack();
+		if (!t)
+			break;
+		if (detector->fit(img, faces[size_t(i)], &t->points)) {
+			const PixelRect lb = landmarkBounds(t->points);
+			const PixelRect &box = faces[size_t(i)];
+			const float lw = float(std::max(1, lb.width())), lh = float(std::max(1, lb.height()));
+			t->boxRel = {(box.x0 - lb.x0) / lw, (box.y0 - lb.y0) / lh, (box.x1 - lb.x1) / lw,
+				     (box.y1 - lb.y1) / lh};
+			t->faceBox = box;
+			t->haveFace = true;
+			t->sinceDetect = 0;
+		}
+	}
+}
+
+void FacePipeline::Impl::fixSelection() noexcept
+{
+	if (const Track *s = find(selectedId); s && s->seen)
+		return;
+	/* The selected person left: follow the nearest one instead. */
+	selectedId = 0;
+	float bestZ = 1e9f;
+	for (const auto &t : tracks) {
+		if (!t.active || !t.seen)
+			continue;
+		const float z = t.poseValid ? t.pose.translationM.z() : 1e8f;
+		if (z < bestZ) {
+			bestZ = z;
+			selectedId = t.id;
+		}
+	}
+}
+
+FacePipeline::FacePipeline() : impl_(std::make_unique<Impl>()) {}
+FacePipeline::~FacePipeline() = default;
+
+std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &options,
+						   std::unique_ptr<LandmarkDetector> detector)
+{
+	if (options.width <= 0 || options.height <= 0) {
+		log().error("face pipeline: bad frame size {}x{}", options.width, options.height);
+		return nullptr;
+	}
+	if (!detector)
+		detector = createDlibLandmarkDetector(options.landmarkModelPath);
+	if (!detector)
+		return nullptr;
+	std::unique_ptr<FacePipeline> p(new FacePipeline());
+	Impl &m = *p->impl_;
+	m.options = options;
+	m.detector = std::move(detector);
+	m.segmenter = HeadSegmenter(options.segmenter);
+	if (m.segmenter.configure(options.width, options.height) < 0) {
+		log().error("face pipeline: bad segmenter options");
+		return nullptr;
+	}
+	const std::vector<Eigen::Vector3f> head = makeGenericHeadModel();
+	if (m.genericHead.build(head, options.icp) < 0)
+		return nullptr;
+	/* Only the part of the model a camera sees in front: its centroid starts the first fit. */
+	for (const auto &v : head)
+		m.genericCentroid += v;
+	m.genericCentroid /= float(head.size());
+	m.cloud.reserve(size_t(std::max(options.icp.maxDataPoints * 2, options.icp.maxReferencePoints)) + 1);
+	m.gray.create(options.height, options.width, CV_8UC1);
+	m.objectPoints.create(kLandmarkCount, 1, CV_32FC3);
+	m.imagePoints.create(kLandmarkCount, 1, CV_32FC2);
+	const auto &face = genericFace68();
+	for (int i = 0; i < kLandmarkCount; ++i)
+		m.objectPoints.at<cv::Point3f>(i) = cv::Point3f(face[size_t(i)].x(), -face[size_t(i)].y(), face[size_t(i)].z());
+	const CameraIntrinsics &K = options.intrinsics;
+	m.cameraMatrix = (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
+	for (auto &t : m.tracks) {
+		t.expr.configure(options.expression);
+		t.rvec = cv::Mat::zeros(3, 1, CV_64F);
+		t.tvec = cv::Mat::zeros(3, 1, CV_64F);
+	}
+	using us = std::chrono::microseconds;
+	m.stages[0] = std::make_unique<LambdaStage>(kFaceStageNames[0], us(600), m, [](Impl &s, FaceFrameContext &c) {
+		c.regionCount = 0;
+		if (c.depth)
+			c.regionCount = s.segmenter.segment(c.frame->depthMm, s.options.intrinsics, c.regions);
+		c.depth = c.regionCount > 0;
+		s.associate();
+	});
+	m.stages[1] = std::make_unique<LambdaStage>(kFaceStageNames[1], us(1500), m, [](Impl &s, FaceFrameContext &c) {
+		if (!c.depth)
+			return;
+		for (auto &t : s.tracks)
+			if (t.active)
+				s.poseTrack(t);
+	});
+	m.stages[2] = std::make_unique<LambdaStage>(kFaceStageNames[2], us(3500), m, [](Impl &s, FaceFrameContext &c) {
+		cv::Mat rgb(c.frame->height, c.frame->width, CV_8UC3, const_cast<uint8_t *>(c.frame->rgb));
+		cv::cvtColor(rgb, s.gray, cv::COLOR_RGB2GRAY);
+		if (!c.depth)
+			s.detectNewFacesRgb();
+		for (auto &t : s.tracks)
+			if (t.active)
+				s.landmarkTrack(t);
+	});
+	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
+		for (auto &t : s.tracks)
+			if (t.active && t.measValid)
+				t.expr.update(t.meas, t.sampleW);
+	});
+	for (auto &s : m.stages)
+		if (s->configure(options.width, options.height) < 0)
+			return nullptr;
+	return p;
+}
+
+const FaceResult &FacePipeline::process(const FaceFrame &frame) noexcept
+{
+	Impl &m = *impl_;
+	FaceResult &res = m.result;
+	if (!frame.rgb || frame.width != m.options.width || frame.height != m.options.height) {
+		res.personCount = 0;
+		return res;
+	}
+	m.ctx.frame = &frame;
+	m.ctx.depth = frame.depthMm && !m.options.rgbOnly;
+	const auto t0 = Clock::now();
+	auto last = t0;
+	for (size_t i = 0; i < m.stages.size(); ++i) {
+		m.stages[i]->process(m.ctx);
+		const auto now = Clock::now();
+		res.stages[i] = {m.stages[i]->name(), std::chrono::duration<double, std::milli>(now - last).count()};
+		last = now;
+	}
+	m.fixSelection();
+	res.totalMs = std::chrono::duration<double, std::milli>(last - t0).count();
+	res.timestampUs = frame.timestampUs;
+	res.depthUsed = m.ctx.depth;
+	res.selectedId = m.selectedId;
+	res.personCount = 0;
+	for (const auto &t : m.tracks) {
+		if (!t.active || !t.seen)
+			continue;
+		PersonResult &p = res.people[size_t(res.personCount++)];
+		p.id = t.id;
+		p.selected = t.id == m.selectedId;
+		p.degraded = t.degraded;
+		p.faceFound = t.faceFound;
+		p.pose = t.pose;
+		p.weights = t.expr.weights();
+		p.headBox = t.region >= 0 ? m.ctx.regions[size_t(t.region)].box : t.faceBox;
+	}
+	/* Stable order for callers: by id. */
+	std::sort(res.people.begin(), res.people.begin() + res.personCount,
+		  [](const PersonResult &a, const PersonResult &b) { return a.id < b.id; });
+	return res;
+}
+
+const FaceResult &FacePipeline::lastResult() const { return impl_->result; }
+
+void FacePipeline::selectNext() noexcept
+{
+	Impl &m = *impl_;
+	int best = 0, lowest = 0;
+	for (const auto &t : m.tracks) {
+		if (!t.active || !t.seen)
+			continue;
+		if (t.id > m.selectedId && (!best || t.id < best))
+			best = t.id;
+		if (!lowest || t.id < lowest)
+			lowest = t.id;
+	}
+	m.selectedId = best ? best : lowest;
+}
+
+void FacePipeline::selectPrevious() noexcept
+{
+	Impl &m = *impl_;
+	int best = 0, highest = 0;
+	for (const auto &t : m.tracks) {
+		if (!t.active || !t.seen)
+			continue;
+		if (t.id < m.selectedId && t.id > best)
+			best = t.id;
+		highest = std::max(highest, t.id);
+	}
+	m.selectedId = best ? best : highest;
+}
+
+int FacePipeline::selectedId() const noexcept { return impl_->selectedId; }
+
+void FacePipeline::reset() noexcept
+{
+	for (auto &t : impl_->tracks)
+		t.active = false;
+	impl_->selectedId = 0;
+}
+
+const Landmarks *FacePipeline::landmarks(int id) const
+{
+	const Track *t = impl_->find(id);
+	return t && t->lm.valid ? &t->lm : nullptr;
+}
+
+const Measurements *FacePipeline::measurements(int id) const
+{
+	const Track *t = impl_->find(id);
+	return t && t->measValid ? &t->meas : nullptr;
+}
+
+const ExpressionEstimator *FacePipeline::expression(int id) const
+{
+	const Track *t = impl_->find(id);
+	return t ? &t->expr : nullptr;
+}
+
+} /* namespace facekiosk::pipeline */

@@ -1,0 +1,95 @@
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "pipeline/face/expression.h"
+#include "pipeline/face/face_types.h"
+#include "pipeline/face/head_segmenter.h"
+#include "pipeline/face/icp.h"
+#include "pipeline/face/landmark_detector.h"
+
+namespace facekiosk::pipeline {
+
+inline constexpr int kMaxPeople = 4;
+inline constexpr int kFaceStageCount = 4;
+/** \brief Stage names, in order, as --stats and the benchmarks report them. */
+inline constexpr std::array<std::string_view, kFaceStageCount> kFaceStageNames = {"segment", "pose", "landmarks",
+										   "expression"};
+
+struct FacePipelineOptions {
+	int width = 640;
+	int height = 480;
+	CameraIntrinsics intrinsics;
+	SegmenterOptions segmenter;
+	IcpOptions icp;
+	ExpressionOptions expression;
+	float poseSmoothing = 0.7f;       /* EMA weight of the new ICP pose (paper: a moving average) */
+	int redetectEveryFrames = 150;    /* full face detection in the head region every N frames (and on loss) */
+	int maxMissedFrames = 20;         /* a track survives this many frames without its head (occlusions) */
+	float trackMatchDistanceM = 0.25f;
+	float minValidDepthFraction = 0.5f; /* of the landmarks: below it, the frame is processed RGB-only */
+	bool rgbOnly = false;             /* ignore depth entirely (video files) */
+	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
+	float zOptM = 0.5f;               /* eq. 4 */
+	float distanceSlope = 0.2f;       /* eq. 4 */
+	float normalAlpha = 0.5f;         /* eq. 5 */
+	std::string landmarkModelPath = std::string(kDefaultDlibModelPath);
+};
+
+struct StageTiming {
+	std::string_view name;
+	double ms = 0.0;
+};
+
+/** \brief The result of one frame: every tracked person, the selection and per-stage timings. */
+struct FaceResult {
+	int64_t timestampUs = 0;
+	int personCount = 0;
+	std::array<PersonResult, kMaxPeople> people{};
+	int selectedId = 0; /* 0: nobody */
+	std::array<StageTiming, kFaceStageCount> stages{};
+	double totalMs = 0.0;
+	bool depthUsed = false;
+};
+
+struct FaceFrameContext;
+
+/**
+ * \brief The face pipeline: depth head segmentation, ICP head pose, landmarks, measurements, sample sets,
+ * ranges and blendshape weights, for up to kMaxPeople people with stable ids. \context pipeline thread
+ */
+class FacePipeline
+{
+public:
+	/** \brief \p detector nullptr: dlib's (libdlib-data). \return nullptr on failure (logged) */
+	static std::unique_ptr<FacePipeline> create(const FacePipelineOptions &options,
+						    std::unique_ptr<LandmarkDetector> detector = nullptr);
+	~FacePipeline();
+
+	/** \brief Process one frame. Allocates nothing in steady state. */
+	const FaceResult &process(const FaceFrame &frame) noexcept;
+	const FaceResult &lastResult() const;
+
+	/** \brief Select the tracked person with the next higher / lower id (wraps). */
+	void selectNext() noexcept;
+	void selectPrevious() noexcept;
+	int selectedId() const noexcept;
+	/** \brief Forget every person (new ids, fresh sample sets). */
+	void reset() noexcept;
+
+	/** \brief Diagnostics of the person with this id: landmarks, measurements, expression state. */
+	const Landmarks *landmarks(int id) const;
+	const Measurements *measurements(int id) const;
+	const ExpressionEstimator *expression(int id) const;
+
+	struct Impl; /* internal: public only so that the stages in face_pipeline.cpp can name it */
+
+private:
+	FacePipeline();
+	std::unique_ptr<Impl> impl_;
+};
+
+} /* namespace facekiosk::pipeline */

@@ -1,0 +1,46 @@
+#include "pipeline/face/measurements.h"
+
+namespace facekiosk::pipeline {
+
+bool computeMeasurements(const Landmarks &lm, Measurements *out) noexcept
+{
+	/* Frontal-plane coordinates: depth noise along the head's z stays out of the measurements. */
+	auto P = [&](int i) { return Eigen::Vector2f(lm.headM[i].x(), lm.headM[i].y()); };
+	auto dist = [&](int a, int b) { return (P(a) - P(b)).norm(); };
+	auto mean = [&](int from, int to) {
+		Eigen::Vector2f s = Eigen::Vector2f::Zero();
+		for (int i = from; i <= to; ++i)
+			s += P(i);
+		return Eigen::Vector2f(s / float(to - from + 1));
+	};
+	const float w = dist(39, 42);
+	if (!(w > 1e-4f))
+		return false;
+	const float inv = 1.0f / w;
+	Measurements &m = *out;
+	auto set = [&](Measurement k, float v) { m[size_t(k)] = v * inv; };
+	const Eigen::Vector2f lipLine = 0.66f * P(62) + 0.34f * P(66);
+	set(Measurement::MouthOpen, dist(62, 66));
+	set(Measurement::MouthWidth, dist(48, 54));
+	set(Measurement::LipOffsetX, P(57).x() - P(51).x());
+	set(Measurement::BrowEyeL, mean(22, 26).y() - 0.5f * (P(42).y() + P(45).y()));
+	set(Measurement::BrowEyeR, mean(17, 21).y() - 0.5f * (P(36).y() + P(39).y()));
+	set(Measurement::BrowInnerL, P(22).y() - P(42).y());
+	set(Measurement::BrowInnerR, P(21).y() - P(39).y());
+	set(Measurement::BrowOuterL, P(26).y() - P(45).y());
+	set(Measurement::BrowOuterR, P(17).y() - P(36).y());
+	set(Measurement::EyelidL, 0.5f * (dist(43, 47) + dist(44, 46)));
+	set(Measurement::EyelidR, 0.5f * (dist(37, 41) + dist(38, 40)));
+	set(Measurement::NostrilL, P(42).y() - P(35).y());
+	set(Measurement::NostrilR, P(39).y() - P(31).y());
+	set(Measurement::CornerL, lipLine.y() - P(54).y());
+	set(Measurement::CornerR, lipLine.y() - P(48).y());
+	set(Measurement::HalfWidthL, P(54).x() - P(33).x());
+	set(Measurement::HalfWidthR, P(33).x() - P(48).x());
+	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());
+	set(Measurement::UpperLipL, P(33).y() - P(52).y());
+	set(Measurement::UpperLipR, P(33).y() - P(50).y());
+	return true;
+}
+
+} /* namespace facekiosk::pipeline */

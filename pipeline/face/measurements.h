@@ -1,0 +1,51 @@
+#pragma once
+
+#include <array>
+#include <string_view>
+
+#include "pipeline/face/face_types.h"
+
+namespace facekiosk::pipeline {
+
+/**
+ * \brief The geometric measurements (paper 3.2.1, ALGORITHM.md section 4), each taken in the frontal plane
+ * (x, y) of the head frame and divided by the inner eye corner distance |p39 - p42|. L is the subject's left.
+ * Exact landmark indices are in docs/pipeline.md.
+ */
+enum class Measurement : int {
+	MouthOpen,   /* |p62 - p66|, inner lips */
+	MouthWidth,  /* |p48 - p54| */
+	LipOffsetX,  /* x(57) - x(51): lower lip sideways against the upper lip (jaw left/right) */
+	BrowEyeL,    /* y(brow centroid 22-26) - y(midpoint of 42, 45) */
+	BrowEyeR,    /* y(brow centroid 17-21) - y(midpoint of 36, 39) */
+	BrowInnerL,  /* y(22) - y(42) */
+	BrowInnerR,  /* y(21) - y(39) */
+	BrowOuterL,  /* y(26) - y(45) */
+	BrowOuterR,  /* y(17) - y(36) */
+	EyelidL,     /* mean(|p43 - p47|, |p44 - p46|) */
+	EyelidR,     /* mean(|p37 - p41|, |p38 - p40|) */
+	NostrilL,    /* y(42) - y(35) */
+	NostrilR,    /* y(39) - y(31) */
+	CornerL,     /* y(0.66 p62 + 0.34 p66) - y(54): mouth corner below the lip line (neutral under jawOpen) */
+	CornerR,     /* same with 48 */
+	HalfWidthL,  /* x(54) - x(33) */
+	HalfWidthR,  /* x(33) - x(48) */
+	MouthShiftX, /* x(midpoint of 48, 54) - x(33) */
+	UpperLipL,   /* y(33) - y(52) */
+	UpperLipR,   /* y(33) - y(50) */
+	Count
+};
+
+inline constexpr int kMeasurementCount = int(Measurement::Count);
+using Measurements = std::array<float, kMeasurementCount>;
+
+inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNames = {
+	"mouthOpen", "mouthWidth", "lipOffsetX", "browEyeL", "browEyeR", "browInnerL", "browInnerR",
+	"browOuterL", "browOuterR", "eyelidL", "eyelidR", "nostrilL", "nostrilR", "cornerL", "cornerR",
+	"halfWidthL", "halfWidthR", "mouthShiftX", "upperLipL", "upperLipR",
+};
+
+/** \brief Compute the measurements from landmarks in the head frame. \return false if degenerate */
+bool computeMeasurements(const Landmarks &landmarks, Measurements *out) noexcept;
+
+} /* namespace facekiosk::pipeline */

@@ -1,0 +1,219 @@
+/* The whole face pipeline on analytic depth heads with a landmark detector that knows the truth. */
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/face/face_pipeline.h"
+#include "tests/pipeline/face/synthetic_scene.h"
+#include "tests/support/alloc_counter.h"
+
+using namespace facekiosk::pipeline;
+using facekiosk::test::SceneHead;
+
+namespace {
+
+constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
+
+class Scene
+{
+public:
+	explicit Scene(std::vector<SceneHead> heads, FacePipelineOptions options = {}) : heads_(std::move(heads))
+	{
+		auto det = std::make_unique<facekiosk::test::TruthDetector>(options.intrinsics, &heads_);
+		detector_ = det.get();
+		pipeline_ = FacePipeline::create(options, std::move(det));
+		rgb_.assign(640 * 480 * 3, 128);
+	}
+	const FaceResult &step(bool withDepth = true)
+	{
+		facekiosk::test::renderDepth(heads_, CameraIntrinsics{}, 640, 480, 2600, &depth_);
+		FaceFrame f;
+		f.rgb = rgb_.data();
+		f.depthMm = withDepth ? depth_.data() : nullptr;
+		f.timestampUs = frame_++ * 33333;
+		return pipeline_->process(f);
+	}
+	/* For the allocation test: render outside the counted region. */
+	void render() { facekiosk::test::renderDepth(heads_, CameraIntrinsics{}, 640, 480, 2600, &depth_); }
+	const FaceResult &processOnly()
+	{
+		FaceFrame f;
+		f.rgb = rgb_.data();
+		f.depthMm = depth_.data();
+		f.timestampUs = frame_++ * 33333;
+		return pipeline_->process(f);
+	}
+	std::vector<SceneHead> heads_;
+	facekiosk::test::TruthDetector *detector_ = nullptr;
+	std::unique_ptr<FacePipeline> pipeline_;
+
+private:
+	std::vector<uint8_t> rgb_;
+	std::vector<uint16_t> depth_;
+	int64_t frame_ = 0;
+};
+
+const PersonResult *person(const FaceResult &r, int id)
+{
+	for (int i = 0; i < r.personCount; ++i)
+		if (r.people[size_t(i)].id == id)
+			return &r.people[size_t(i)];
+	return nullptr;
+}
+
+} /* namespace */
+
+TEST(FacePipeline, TwoPeopleStableIdsAndSelection)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
+	ASSERT_TRUE(s.pipeline_);
+	const FaceResult *r = nullptr;
+	for (int i = 0; i < 10; ++i)
+		r = &s.step();
+	ASSERT_EQ(r->personCount, 2);
+	const int a = r->people[0].id, b = r->people[1].id;
+	EXPECT_NE(a, b);
+	/* the nearest person is selected first */
+	const int nearId = r->people[0].pose.translationM.z() < r->people[1].pose.translationM.z() ? a : b;
+	EXPECT_EQ(r->selectedId, nearId);
+	int selectedCount = 0;
+	for (int i = 0; i < r->personCount; ++i)
+		selectedCount += r->people[size_t(i)].selected;
+	EXPECT_EQ(selectedCount, 1);
+	for (int i = 0; i < 10; ++i) { /* people move a little: the ids stay */
+		s.heads_[0].pose.translationM.x() += 0.005f;
+		s.heads_[1].pose.translationM.y() -= 0.004f;
+		r = &s.step();
+	}
+	ASSERT_EQ(r->personCount, 2);
+	EXPECT_TRUE(person(*r, a));
+	EXPECT_TRUE(person(*r, b));
+	const int before = s.pipeline_->selectedId();
+	s.pipeline_->selectNext();
+	EXPECT_NE(s.pipeline_->selectedId(), before);
+	s.pipeline_->selectNext();
+	EXPECT_EQ(s.pipeline_->selectedId(), before); /* wraps */
+	s.pipeline_->selectPrevious();
+	EXPECT_NE(s.pipeline_->selectedId(), before);
+	r = &s.step();
+	EXPECT_EQ(r->selectedId, s.pipeline_->selectedId());
+	for (int i = 0; i < r->personCount; ++i)
+		EXPECT_FALSE(r->people[size_t(i)].degraded);
+}
+
+TEST(FacePipeline, ShortOcclusionKeepsTheIdLongAbsenceDoesNot)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.0f, 1.0f})}});
+	ASSERT_TRUE(s.pipeline_);
+	const FaceResult *r = nullptr;
+	for (int i = 0; i < 5; ++i)
+		r = &s.step();
+	ASSERT_EQ(r->personCount, 2);
+	const int second = r->people[1].id;
+	s.heads_[1].visible = false;
+	for (int i = 0; i < 8; ++i)
+		s.step();
+	s.heads_[1].visible = true;
+	r = &s.step();
+	EXPECT_TRUE(person(*r, second)) << "short occlusion must keep id " << second;
+	s.heads_[1].visible = false;
+	for (int i = 0; i < 40; ++i)
+		s.step();
+	s.heads_[1].visible = true;
+	for (int i = 0; i < 2; ++i)
+		r = &s.step();
+	EXPECT_EQ(r->personCount, 2);
+	EXPECT_FALSE(person(*r, second)) << "a person gone for 40 frames comes back with a new id";
+}
+
+TEST(FacePipeline, PoseFollowsAHeadTurn)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
+	ASSERT_TRUE(s.pipeline_);
+	const FaceResult *r = &s.step();
+	ASSERT_EQ(r->personCount, 1);
+	const HeadPose start = r->people[0].pose;
+	for (int i = 1; i <= 20; ++i) { /* 20 degrees of yaw, 3 cm sideways over 20 frames */
+		s.heads_[0].pose = HeadPose::fromEuler(float(i) * kDeg, 0, 0, {0.0015f * i, 0.0f, 0.9f});
+		r = &s.step();
+	}
+	for (int i = 0; i < 10; ++i) /* hold still: the smoothing settles */
+		r = &s.step();
+	ASSERT_EQ(r->personCount, 1);
+	const HeadPose &end = r->people[0].pose;
+	EXPECT_NEAR((end.yawRad() - start.yawRad()) / kDeg, 20.0f, 2.0f);
+	/* The generic head fits this ellipsoid with its origin ~2 cm off the true rotation centre, which a
+	 * 20 degree turn shows as ~7 mm of sideways error; the ICT-rendered scenarios measure the real error. */
+	EXPECT_NEAR(end.translationM.x() - start.translationM.x(), 0.03f, 0.012f);
+	EXPECT_NEAR(end.translationM.z(), 0.9f, 0.03f); /* the generic head only roughly fits the ellipsoid */
+}
+
+TEST(FacePipeline, JawOpenFromLandmarks)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}});
+	ASSERT_TRUE(s.pipeline_);
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	const FaceResult *r = nullptr;
+	for (int i = 0; i < 200; ++i) {
+		s.detector_->mouthOpenM = (i / 20) % 3 == 2 ? 0.03f : 0.0f;
+		r = &s.step();
+	}
+	ASSERT_EQ(r->personCount, 1);
+	EXPECT_LT(r->people[0].weights[jaw], 0.15f);
+	s.detector_->mouthOpenM = 0.03f;
+	for (int i = 0; i < 6; ++i)
+		r = &s.step();
+	EXPECT_GT(r->people[0].weights[jaw], 0.7f);
+}
+
+TEST(FacePipeline, RgbOnlyFallbackIsDegradedWithAPnpPose)
+{
+	const HeadPose truth = HeadPose::fromEuler(10 * kDeg, -5 * kDeg, 0, {0.05f, 0.02f, 0.8f});
+	Scene s({{truth}});
+	ASSERT_TRUE(s.pipeline_);
+	const FaceResult *r = nullptr;
+	for (int i = 0; i < 15; ++i)
+		r = &s.step(false);
+	ASSERT_EQ(r->personCount, 1);
+	const PersonResult &p = r->people[0];
+	EXPECT_TRUE(p.degraded);
+	EXPECT_FALSE(r->depthUsed);
+	EXPECT_LT(Eigen::AngleAxisf(p.pose.rotation * truth.rotation.transpose()).angle() / kDeg, 2.0f);
+	EXPECT_LT((p.pose.translationM - truth.translationM).norm(), 0.005f);
+	EXPECT_EQ(r->selectedId, p.id);
+}
+
+TEST(FacePipeline, NoAllocationPerFrameInSteadyState)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
+	ASSERT_TRUE(s.pipeline_);
+	for (int i = 0; i < 40; ++i)
+		s.step();
+	uint64_t allocations = 0;
+	for (int i = 0; i < 30; ++i) {
+		s.heads_[0].pose = HeadPose::fromEuler(0.01f * i, 0, 0, {-0.2f + 0.001f * i, 0.0f, 0.8f});
+		s.render();
+		facekiosk::test::AllocCounter counter;
+		const FaceResult &r = s.processOnly();
+		allocations += counter.count();
+		ASSERT_EQ(r.personCount, 2);
+	}
+	EXPECT_EQ(allocations, 0u);
+}
+
+TEST(FacePipeline, StageTimingsAreReported)
+{
+	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
+	ASSERT_TRUE(s.pipeline_);
+	const FaceResult &r = s.step();
+	double sum = 0.0;
+	for (size_t i = 0; i < kFaceStageCount; ++i) {
+		EXPECT_EQ(r.stages[i].name, kFaceStageNames[i]);
+		EXPECT_GE(r.stages[i].ms, 0.0);
+		sum += r.stages[i].ms;
+	}
+	EXPECT_NEAR(sum, r.totalMs, 1e-6 + 1e-3 * r.totalMs);
+	EXPECT_GT(r.totalMs, 0.0);
+}

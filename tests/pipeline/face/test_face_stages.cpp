@@ -1,0 +1,292 @@
+/* Unit tests of the face pipeline's stages on inputs constructed here. */
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/face/expression.h"
+#include "pipeline/face/generic_face.h"
+#include "pipeline/face/head_segmenter.h"
+#include "pipeline/face/icp.h"
+#include "pipeline/face/measurements.h"
+#include "pipeline/face/sample_set.h"
+#include "tests/pipeline/face/synthetic_scene.h"
+
+using namespace facekiosk::pipeline;
+using facekiosk::test::SceneHead;
+
+namespace {
+
+constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
+
+float angleBetweenDeg(const Eigen::Matrix3f &a, const Eigen::Matrix3f &b)
+{
+	return Eigen::AngleAxisf(a * b.transpose()).angle() / kDeg;
+}
+
+} /* namespace */
+
+TEST(HeadSegmenter, TwoHeadsInFrontOfAWall)
+{
+	const CameraIntrinsics K;
+	std::vector<SceneHead> heads = {{HeadPose::fromEuler(0, 0, 0, {-0.25f, 0.0f, 0.9f})},
+					{HeadPose::fromEuler(0.2f, 0, 0, {0.3f, 0.05f, 1.3f})}};
+	std::vector<uint16_t> depth;
+	facekiosk::test::renderDepth(heads, K, 640, 480, 2600, &depth);
+	HeadSegmenter seg;
+	ASSERT_EQ(seg.configure(640, 480), 0);
+	std::array<HeadRegion, 8> out;
+	const int n = seg.segment(depth.data(), K, out);
+	ASSERT_EQ(n, 2);
+	/* the wall is background: the K-means split lies between the heads and the wall */
+	EXPECT_GT(seg.foregroundLimitMm(), 1400.0f);
+	EXPECT_LT(seg.foregroundLimitMm(), 2600.0f);
+	for (const SceneHead &h : heads) {
+		bool found = false;
+		for (int i = 0; i < n; ++i) {
+			const Eigen::Vector3f d = out[size_t(i)].centroidM - h.pose.translationM;
+			found |= std::fabs(d.x()) < 0.03f && std::fabs(d.y() - 0.015f) < 0.04f && d.z() < 0.0f && d.z() > -0.11f;
+		}
+		EXPECT_TRUE(found) << "head at " << h.pose.translationM.transpose();
+	}
+}
+
+TEST(HeadSegmenter, HeadIsCutFromTheTorso)
+{
+	const CameraIntrinsics K;
+	std::vector<SceneHead> heads = {{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.05f, 1.0f}), true, true}};
+	std::vector<uint16_t> depth;
+	facekiosk::test::renderDepth(heads, K, 640, 480, 0, &depth);
+	HeadSegmenter seg;
+	ASSERT_EQ(seg.configure(640, 480), 0);
+	std::array<HeadRegion, 8> out;
+	ASSERT_EQ(seg.segment(depth.data(), K, out), 1);
+	/* the head box ends about 24 cm below the crown, not at the torso's bottom edge */
+	const float bottomM = -(out[0].box.y1 - K.cy) * 1.0f / K.fy;
+	EXPECT_GT(bottomM, 0.05f + 0.13f - 0.27f);
+	EXPECT_LT(out[0].box.width() * 1.0f / K.fx, 0.4f);
+}
+
+TEST(HeadSegmenter, NoDepthNoHeads)
+{
+	std::vector<uint16_t> depth(640 * 480, 0);
+	HeadSegmenter seg;
+	ASSERT_EQ(seg.configure(640, 480), 0);
+	std::array<HeadRegion, 4> out;
+	EXPECT_EQ(seg.segment(depth.data(), CameraIntrinsics{}, out), 0);
+}
+
+/* (use the grid, point-to-plane) */
+class IcpTest : public ::testing::TestWithParam<std::tuple<bool, bool>>
+{
+};
+
+TEST_P(IcpTest, RecoversAKnownPose)
+{
+	IcpOptions o;
+	o.useGrid = std::get<0>(GetParam());
+	o.pointToPlane = std::get<1>(GetParam());
+	const std::vector<Eigen::Vector3f> model = makeGenericHeadModel(0.003f);
+	NearestReference ref;
+	ASSERT_EQ(ref.build(model, o), 0);
+	const HeadPose truth = HeadPose::fromEuler(8 * kDeg, -5 * kDeg, 3 * kDeg, {0.02f, -0.01f, 0.9f});
+	std::mt19937 rng(1);
+	std::normal_distribution<float> noise(0.0f, 0.001f);
+	std::vector<Eigen::Vector3f> data;
+	for (size_t i = 0; i < model.size(); i += 7)
+		data.push_back(truth.rotation * model[i] + truth.translationM +
+			       Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
+	HeadPose pose; /* warm start: the previous frame, a few degrees and a centimetre away */
+	pose.rotation = Eigen::Matrix3f::Identity();
+	pose.translationM = truth.translationM + Eigen::Vector3f(0.01f, 0.005f, -0.005f);
+	const IcpResult r = alignIcp(data, ref, o.pointToPlane ? 15 : 200, 0.03f, o, &pose);
+	EXPECT_GT(r.inliers, int(data.size()) * 9 / 10);
+	EXPECT_LT(angleBetweenDeg(pose.rotation, truth.rotation), 2.0f);
+	EXPECT_LT((pose.translationM - truth.translationM).norm(), 0.005f);
+	EXPECT_NEAR(pose.yawRad() / kDeg, 8.0f, 2.0f);
+	EXPECT_NEAR(pose.pitchRad() / kDeg, -5.0f, 2.0f);
+	EXPECT_NEAR(pose.rollRad() / kDeg, 3.0f, 2.0f);
+}
+
+INSTANTIATE_TEST_SUITE_P(GridAndFlann, IcpTest,
+			 ::testing::Values(std::make_tuple(true, true), std::make_tuple(false, true), std::make_tuple(true, false)));
+
+TEST(HeadPose, EulerRoundTripAndConvention)
+{
+	const HeadPose p = HeadPose::fromEuler(0.3f, -0.2f, 0.1f, {0, 0, 1});
+	EXPECT_NEAR(p.yawRad(), 0.3f, 1e-5f);
+	EXPECT_NEAR(p.pitchRad(), -0.2f, 1e-5f);
+	EXPECT_NEAR(p.rollRad(), 0.1f, 1e-5f);
+	/* yaw > 0 turns the nose (head -z) towards the image's right (+x) */
+	const Eigen::Vector3f nose = HeadPose::fromEuler(0.3f, 0, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1);
+	EXPECT_GT(nose.x(), 0.2f);
+	/* pitch > 0 lifts the nose */
+	EXPECT_GT((HeadPose::fromEuler(0, 0.3f, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1)).y(), 0.2f);
+	/* roll > 0 tips the top of the head towards the image's right */
+	EXPECT_GT((HeadPose::fromEuler(0, 0, 0.3f, {0, 0, 1}).rotation * Eigen::Vector3f(0, 1, 0)).x(), 0.2f);
+}
+
+TEST(SampleSet, WeightFromEquations4And5)
+{
+	/* w_t = 1 - |0.9 - 0.5| * 0.2 = 0.92; w_R = cos(25 deg)^0.5 = 0.95200 */
+	EXPECT_NEAR(sampleWeight(0.9f, std::cos(25 * kDeg)), 0.92f * 0.952001f, 1e-4f);
+	EXPECT_NEAR(sampleWeight(0.5f, 1.0f), 1.0f, 1e-6f);
+	EXPECT_EQ(sampleWeight(0.5f, -0.5f), 0.0f);
+}
+
+TEST(SampleSet, CompensationSamples)
+{
+	/* w = 0.8: sigma = -ln 0.8 = 0.223144; offset = sigma * sqrt(2 ln 8) = 0.455070 */
+	EXPECT_NEAR(compensationOffset(0.8f, -std::log(0.8f)), 0.455070f, 1e-4f);
+	EXPECT_LT(compensationOffset(0.3f, 1.0f), 0.0f); /* w < 1/3: no solution */
+	SampleSetOptions o;
+	o.compensationScale = 1.0f;
+	SampleSet s;
+	s.configure(o);
+	s.add(1.0f, 0.8f);
+	ASSERT_EQ(s.samples().size(), 3u);
+	EXPECT_NEAR(s.samples()[0].value, 1.0f - 0.455070f, 1e-4f);
+	EXPECT_NEAR(s.samples()[0].weight, 0.1f, 1e-6f);
+	EXPECT_NEAR(s.samples()[1].weight, 0.8f, 1e-6f);
+	EXPECT_NEAR(s.samples()[2].value, 1.0f + 0.455070f, 1e-4f);
+	s.add(2.0f, 0.3f); /* invalid: dropped */
+	EXPECT_EQ(s.samples().size(), 3u);
+	s.add(2.0f, 1.0f); /* w = 1: sigma = 0, no compensation */
+	EXPECT_EQ(s.samples().size(), 4u);
+}
+
+TEST(SampleSet, MergingKeepsTheSizeFixed)
+{
+	SampleSetOptions o;
+	o.capacity = 3;
+	o.compensation = false;
+	SampleSet s;
+	s.configure(o);
+	for (float v : {1.0f, 2.0f, 3.0f})
+		s.insert(v, 1.0f);
+	s.insert(2.4f, 1.0f); /* nearest is 2 (0.4 < 0.6): v3 = (2 + 2.4) / 2, w3 = 2 (eq. 6, 7) */
+	ASSERT_EQ(s.samples().size(), 3u);
+	EXPECT_FLOAT_EQ(s.samples()[1].value, 2.2f);
+	EXPECT_FLOAT_EQ(s.samples()[1].weight, 2.0f);
+	s.insert(3.5f, 3.0f); /* merges with 3: (3 + 10.5) / 4 = 3.375 */
+	EXPECT_FLOAT_EQ(s.samples()[2].value, 3.375f);
+	EXPECT_FLOAT_EQ(s.samples()[2].weight, 4.0f);
+	EXPECT_DOUBLE_EQ(s.totalWeight(), 7.0);
+}
+
+TEST(SampleSet, FifoWhenMergingIsOff)
+{
+	SampleSetOptions o;
+	o.capacity = 3;
+	o.compensation = false;
+	o.merging = false;
+	SampleSet s;
+	s.configure(o);
+	for (float v : {5.0f, 1.0f, 3.0f, 2.0f}) /* the oldest (5) goes */
+		s.insert(v, 1.0f);
+	ASSERT_EQ(s.samples().size(), 3u);
+	EXPECT_FLOAT_EQ(s.samples()[0].value, 1.0f);
+	EXPECT_FLOAT_EQ(s.samples()[1].value, 2.0f);
+	EXPECT_FLOAT_EQ(s.samples()[2].value, 3.0f);
+}
+
+TEST(Range, UnidirectionalDropsIsolatedExtremes)
+{
+	std::vector<Sample> s;
+	for (int i = 0; i < 20; ++i)
+		s.push_back({float(i), 1.0f});
+	s.push_back({40.0f, 0.3f}); /* a light outlier beyond a gap of 21 > 1% of the width 40 */
+	RangeOptions o; /* k = 3%: 0.609 of 20.3 weight: one full sample reaches it, the outlier does not */
+	const UniRange r = estimateUnidirectional(s, o);
+	ASSERT_TRUE(r.valid);
+	EXPECT_FLOAT_EQ(r.min, 0.0f);
+	EXPECT_FLOAT_EQ(r.max, 19.0f);
+	EXPECT_FLOAT_EQ(unidirectionalWeight(9.5f, r), 0.5f);
+
+	/* a lone low sample of small weight before a dense run: the gap restarts the count */
+	std::vector<Sample> t = {{-5.0f, 0.1f}, {0.0f, 1.0f}, {0.01f, 1.0f}, {0.02f, 1.0f}, {1.0f, 1.0f}};
+	o.stopWeightFraction = 0.3f; /* 1.23 of 4.1 */
+	o.maxScanFraction = 1.0f;
+	const UniRange q = estimateUnidirectional(t, o);
+	EXPECT_FLOAT_EQ(q.min, 0.0f);
+}
+
+TEST(Range, BidirectionalMergesToThree)
+{
+	/* hand-merged: (0, .1) -> .05 w2; (1, 1.1) -> 1.05 w2; (.05 w2, .2) -> .1 w3 */
+	std::vector<Sample> s = {{0.0f, 1}, {0.1f, 1}, {0.2f, 1}, {1.0f, 1}, {1.1f, 1}, {2.0f, 1}};
+	std::vector<Sample> scratch(s.size());
+	const BiRange r = estimateBidirectional(s, scratch);
+	ASSERT_TRUE(r.valid);
+	EXPECT_NEAR(r.min, 0.1f, 1e-6f);
+	EXPECT_NEAR(r.rest, 1.05f, 1e-6f);
+	EXPECT_NEAR(r.max, 2.0f, 1e-6f);
+	EXPECT_NEAR(bidirectionalWeight(1.5f, r), 0.45f / 0.95f, 1e-5f);
+	EXPECT_NEAR(bidirectionalWeight(0.575f, r), -0.5f, 1e-5f);
+}
+
+namespace {
+
+Landmarks frontalLandmarks(float mouthOpenM)
+{
+	Landmarks lm;
+	const auto &f = genericFace68();
+	for (int i = 0; i < kLandmarkCount; ++i) {
+		lm.headM[size_t(i)] = f[size_t(i)];
+		if ((i >= 55 && i <= 59) || i >= 65)
+			lm.headM[size_t(i)].y() -= mouthOpenM;
+	}
+	lm.valid = true;
+	return lm;
+}
+
+} /* namespace */
+
+TEST(Measurements, NormalisedByInnerEyeDistance)
+{
+	Measurements m{};
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &m));
+	const auto &f = genericFace68();
+	const float w = (f[39] - f[42]).head<2>().norm();
+	EXPECT_NEAR(m[size_t(Measurement::MouthWidth)], (f[48] - f[54]).head<2>().norm() / w, 1e-5f);
+	EXPECT_NEAR(m[size_t(Measurement::EyelidL)], m[size_t(Measurement::EyelidR)], 1e-5f); /* symmetric face */
+	Measurements open{};
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.02f), &open));
+	EXPECT_NEAR(open[size_t(Measurement::MouthOpen)] - m[size_t(Measurement::MouthOpen)], 0.02f / w, 1e-4f);
+}
+
+TEST(Expression, JawOpenFollowsTheMouthAndResetForgets)
+{
+	ExpressionOptions o;
+	ExpressionEstimator e;
+	e.configure(o);
+	Measurements closed{}, open{};
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	/* 10 s of a person: mostly neutral, opening the mouth now and then */
+	for (int i = 0; i < 300; ++i)
+		e.update(i % 10 < 7 ? closed : open, 0.9f);
+	for (int i = 0; i < 5; ++i)
+		e.update(closed, 0.9f);
+	EXPECT_LT(e.weights()[jaw], 0.1f);
+	for (int i = 0; i < 5; ++i)
+		e.update(open, 0.9f);
+	EXPECT_GT(e.weights()[jaw], 0.8f);
+	e.reset();
+	EXPECT_EQ(e.weights()[jaw], 0.0f);
+	EXPECT_EQ(e.sampleSet(Measurement::MouthOpen).samples().size(), 0u);
+}
+
+TEST(Expression, AtLeastTwentyShapesDriven)
+{
+	std::array<bool, kBlendshapeCount> driven{};
+	for (const ShapeDrive &d : shapeDrives()) {
+		const auto i = blendshapeIndex(d.shape);
+		ASSERT_TRUE(i.has_value()) << d.shape;
+		driven[*i] = true;
+	}
+	EXPECT_GE(std::count(driven.begin(), driven.end(), true), 20);
+}
