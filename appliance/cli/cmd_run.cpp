@@ -1,14 +1,12 @@
-/* facekiosk run: not implemented yet (placeholder until its issue lands). */
-#include <cstdio>
-
+/* facekiosk run: the appliance itself, the same as facekioskd (same options). */
 #include "appliance/cli/commands.h"
+#include "appliance/daemon.h"
 
 namespace facekiosk::appliance::cli {
 
-int run(int, char **)
+int run(int argc, char **argv)
 {
-	std::fprintf(stderr, "facekiosk run: not implemented yet\n");
-	return 1;
+	return runDaemon(argc, argv);
 }
 
 } /* namespace facekiosk::appliance::cli */

@@ -1,0 +1,58 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pipeline/blendshapes.h"
+
+namespace facekiosk::appliance {
+
+/** \brief steady_clock now in nanoseconds: the one clock every per-frame timestamp uses. */
+int64_t nowNs();
+
+/**
+ * \brief One sensor frame (depth + RGB of the same instant), a mailbox slot allocated once by
+ * allocate(). `capturedNs` is the steady_clock time the frame completed on the USB thread.
+ */
+struct SensorFrame {
+	uint64_t sequence = 0;
+	int64_t capturedNs = 0;
+	uint32_t deviceTimestamp = 0; /* the Kinect's 60 MHz timestamp */
+	int width = 0;
+	int height = 0;
+	std::vector<uint16_t> depthMm;  /* width*height */
+	std::vector<uint8_t> rgb;       /* width*height*3 */
+
+	void allocate(int w, int h)
+	{
+		width = w;
+		height = h;
+		depthMm.assign(static_cast<size_t>(w) * h, 0);
+		rgb.assign(static_cast<size_t>(w) * h * 3, 0);
+	}
+};
+
+inline constexpr int kMaxTracks = 8;
+
+/** \brief One tracked visitor as the vision pipeline reports it. */
+struct Track {
+	int id = -1;                            /* stable while the person stays in view */
+	std::array<float, 3> headPositionM{};   /* camera frame, metres (x right, y up, z towards the camera) */
+	std::array<float, 3> headRotationRad{}; /* yaw, pitch, roll */
+	pipeline::BlendshapeWeights weights{};
+	bool learning = false;                  /* expression ranges still being learnt */
+};
+
+/** \brief The pipeline's result for one sensor frame: a mailbox slot, fixed size, no allocation. */
+struct PipelineResult {
+	uint64_t sequence = 0;
+	int64_t capturedNs = 0;
+	int64_t pipelineDoneNs = 0;
+	std::array<Track, kMaxTracks> tracks{};
+	int count = 0;
+	int selected = -1; /* index into tracks, -1: nobody selected */
+	bool valid = false; /* false: the pipeline failed on this frame (status, not an error) */
+};
+
+} /* namespace facekiosk::appliance */
