@@ -12,3 +12,13 @@ if(TARGET facekiosk_emulator)
 		LIBS facekiosk_driver facekiosk_emulator
 		LABELS unit TIMEOUT 120)
 endif()
+
+# The real libusb transport against the emulated Kinect served by umockdev in-process (label replay).
+if(TARGET facekiosk_emulator_umockdev)
+	facekiosk_add_test(facekiosk-test-driver-libusb
+		SOURCES test_libusb_replay.cpp
+		LIBS facekiosk_driver facekiosk::emulator_umockdev
+		WRAPPER umockdev-wrapper
+		ENV "ASAN_OPTIONS=verify_asan_link_order=0"
+		LABELS replay TIMEOUT 240)
+endif()

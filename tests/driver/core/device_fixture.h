@@ -139,4 +139,18 @@ private:
 	std::vector<uint8_t> rgb_, bayer_;
 };
 
+/*
+ * Every frame the device sent is delivered or counted as dropped (within `slack`: the first frame
+ * before sync, one cut by an unplug), and every delivered frame was byte-identical.
+ */
+inline void expectAccounted(CheckingSink &sink, StreamType s, uint64_t delivered, uint64_t dropped, uint64_t sent,
+			    uint64_t slack)
+{
+	EXPECT_LE(delivered + dropped, sent + slack) << "stream " << int(s);
+	EXPECT_GE(delivered + dropped + slack, sent) << "stream " << int(s);
+	std::lock_guard lock(sink.mutex_);
+	EXPECT_EQ(sink.bad[size_t(s)], 0u) << "a delivered frame differs from what was sent";
+	EXPECT_EQ(sink.ok[size_t(s)], delivered);
+}
+
 } /* namespace facekiosk::driver::test */

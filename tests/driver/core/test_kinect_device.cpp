@@ -65,12 +65,7 @@ struct StreamRun {
 	void expectAccounted(StreamType s, uint64_t slack)
 	{
 		const StreamStats st = device->stats(s);
-		const uint64_t sent = model->stats().framesSent[size_t(s)];
-		EXPECT_LE(st.frames + st.droppedFrames, sent + slack) << "stream " << int(s);
-		EXPECT_GE(st.frames + st.droppedFrames + slack, sent) << "stream " << int(s);
-		std::lock_guard lock(sink.mutex_);
-		EXPECT_EQ(sink.bad[size_t(s)], 0u) << "a delivered frame differs from what was sent";
-		EXPECT_EQ(sink.ok[size_t(s)], st.frames);
+		test::expectAccounted(sink, s, st.frames, st.droppedFrames, model->stats().framesSent[size_t(s)], slack);
 	}
 };
 
