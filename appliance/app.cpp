@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <pthread.h>
+#include <sched.h>
 #include <opencv2/imgproc.hpp>
 #include <sys/epoll.h>
 #include <sys/eventfd.h>
@@ -65,6 +67,20 @@ void flipHorizontally(std::span<uint8_t> rgba, int w, int h)
 	auto *px = reinterpret_cast<uint32_t *>(rgba.data());
 	for (int y = 0; y < h; ++y)
 		std::reverse(px + static_cast<size_t>(y) * w, px + static_cast<size_t>(y) * w + w);
+}
+
+/* Optional SCHED_FIFO for the frame path, so that wake-ups are not delayed by other load (the unit then
+ * needs LimitRTPRIO= and no RestrictRealtime=). Failing is not fatal: the kiosk runs at normal priority. */
+void setRealtime(int priority, const char *thread)
+{
+	if (priority <= 0)
+		return;
+	sched_param sp{};
+	sp.sched_priority = priority;
+	int ret = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+	if (ret)
+		log().warn("runtime.realtime_priority: cannot make the {} thread SCHED_FIFO {}: {}, ignoring", thread,
+			   priority, std::strerror(ret));
 }
 
 void drain(int fd)
@@ -423,6 +439,7 @@ void App::writeFrameLog() const
 
 void App::pipelineThread()
 {
+	setRealtime(config_.runtime.realtimePriority, "pipeline");
 	while (running_.load()) {
 		if (!frames_.waitFor(std::chrono::milliseconds(100)))
 			continue;
@@ -453,6 +470,7 @@ void App::pipelineThread()
 
 void App::renderThread()
 {
+	setRealtime(config_.runtime.realtimePriority, "render");
 	const int w = config_.display.width, h = config_.display.height;
 	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
 	std::vector<std::string> names;
@@ -579,6 +597,7 @@ void App::renderThread()
 		rec.presentNs = presented;
 		rec.state = s;
 		rec.trackId = (s == AppState::Tracking || s == AppState::Switching) ? held.id : -1;
+		rec.trackInFrame = res && res->selected >= 0 && res->selected < res->count;
 		rec.avatar = selectedAvatar_.load();
 		rec.weights = held.weights;
 		recordCount_.fetch_add(1, std::memory_order_release);

@@ -36,6 +36,7 @@ struct FrameRecord {
 	int64_t presentNs = 0;
 	AppState state = AppState::Starting;
 	int trackId = -1;
+	bool trackInFrame = false; /* the track comes from this sensor frame (false: held through a gap) */
 	int avatar = 0;
 	pipeline::BlendshapeWeights weights{};
 };

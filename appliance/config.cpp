@@ -73,6 +73,7 @@ const KeyEntry kKeys[] = {
 	FK_KEY("runtime.duration_s", Int, 0, 31536000, {}, runtime.durationS),
 	FK_KEY("runtime.log_level", String, kNoMin, kNoMax, kLogLevels, runtime.logLevel),
 	FK_KEY("runtime.frame_log", String, kNoMin, kNoMax, {}, runtime.frameLog),
+	FK_KEY("runtime.realtime_priority", Int, 0, 99, {}, runtime.realtimePriority),
 };
 
 #undef FK_KEY

@@ -67,6 +67,7 @@ struct Config {
 		int durationS = 0;               /* stop after this many seconds; 0: run forever */
 		std::string logLevel = "info";
 		std::string frameLog;            /* CSV of per-frame timestamps written at exit; empty: none */
+		int realtimePriority = 0;        /* SCHED_FIFO priority of the pipeline and render threads; 0: off */
 	} runtime;
 };
 

@@ -1,0 +1,243 @@
+/*
+ * The appliance end to end, in one process: the synthetic camera (frames carry their own truth) ->
+ * pipeline thread -> built-in avatar -> the file sink (an MJPG video), with the fake line source for the
+ * buttons and a test NOTIFY_SOCKET. One scenario of about 60 s (FACEKIOSK_E2E_STEADY_S shortens it):
+ *   steady tracking (fps, latency jitter, weights vs truth, READY=1 and regular WATCHDOG=1),
+ *   buttons (next person, next avatar), nobody (attract), unplug (no-camera screen) and replug
+ *   (tracking again, no restart), a stalled pipeline (watchdog pings stop, then resume), SIGTERM-free stop.
+ * Figures come from the daemon's own per-frame timestamps (App::frameRecords()).
+ */
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
+#include <thread>
+
+#include "appliance/app.h"
+#include "appliance/synthetic.h"
+#include "tests/appliance/support/notify_listener.h"
+#include "tests/support/test_support.h"
+
+using namespace facekiosk::appliance;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr int64_t kWatchdogUsec = 400000;
+
+int64_t now()
+{
+	return nowNs();
+}
+
+double quantile(std::vector<double> v, double q)
+{
+	std::sort(v.begin(), v.end());
+	return v[static_cast<size_t>(q * double(v.size() - 1))];
+}
+
+} /* namespace */
+
+TEST(ApplianceEndToEnd, Scenario)
+{
+	const char *env = std::getenv("FACEKIOSK_E2E_STEADY_S");
+	const int steadyS = env ? std::max(5, std::atoi(env)) : 40;
+	auto dir = facekiosk::test::makeTempDir("e2e");
+	std::filesystem::create_directories(dir / "avatars/fox");
+
+	facekiosk::test::NotifyListener notify((dir / "notify.sock").string());
+	ASSERT_TRUE(notify.ok());
+	setenv("NOTIFY_SOCKET", notify.path().c_str(), 1);
+	setenv("WATCHDOG_USEC", std::to_string(kWatchdogUsec).c_str(), 1);
+	unsetenv("WATCHDOG_PID");
+
+	Config config;
+	config.camera.source = "synthetic";
+	config.camera.retryIntervalMs = 200;
+	config.pipeline.attractAfterMs = 500;
+	config.pipeline.switchingMs = 300;
+	config.avatar.directory = (dir / "avatars").string();
+	config.avatar.names = {"builtin", "fox"};
+	config.display.backend = "file";
+	config.display.filePath = (dir / "out.avi").string();
+	config.buttons.backend = "fake";
+	config.buttons.fakePath = (dir / "buttons.fifo").string(); /* in-process: the pipe below is used */
+	config.metrics.textfile = (dir / "facekiosk.prom").string();
+	config.metrics.intervalS = 1;
+	config.runtime.realtimePriority = 10; /* as on the kiosk; refused without privileges (logged) */
+	std::string error;
+	ASSERT_EQ(validateConfig(config, &error), 0) << error;
+
+	ButtonLineNames names{config.buttons.nextPerson, config.buttons.previousPerson, config.buttons.nextAvatar,
+			      config.buttons.restartLearning};
+	auto source = std::make_unique<SyntheticFrameSource>(30);
+	auto expression = std::make_unique<SyntheticExpressionSource>();
+	auto buttons = FakeLineSource::create(names);
+	ASSERT_TRUE(buttons);
+	SyntheticFrameSource *camera = source.get();
+	SyntheticExpressionSource *pipeline = expression.get();
+	FakeLineSource *lines = buttons.get();
+	camera->setPeople(2);
+
+	Components c;
+	c.source = std::move(source);
+	c.expression = std::move(expression);
+	c.avatar = std::make_unique<BuiltinAvatarView>(config.avatar.names);
+	c.display = createDisplay(config);
+	c.buttons = std::move(buttons);
+	auto app = App::create(config, std::move(c));
+	ASSERT_TRUE(app);
+	int status = -1;
+	std::thread runner([&] { status = app->run(); });
+
+	auto press = [&](Button b) {
+		ASSERT_EQ(lines->inject(b, false), 0); /* active low: pressed */
+		std::this_thread::sleep_for(80ms);
+		ASSERT_EQ(lines->inject(b, true), 0);
+	};
+
+	/* Steady tracking, with a person switch and an avatar switch a third and two thirds in. */
+	std::this_thread::sleep_for(2s); /* warm-up: threads up, first frames, video file opened */
+	const int64_t steadyStart = now();
+	std::this_thread::sleep_for(std::chrono::seconds(steadyS / 3));
+	const int64_t personPressAt = now();
+	press(Button::NextPerson);
+	std::this_thread::sleep_for(std::chrono::seconds(steadyS / 3));
+	const int64_t avatarPressAt = now();
+	press(Button::NextAvatar);
+	std::this_thread::sleep_for(std::chrono::seconds(steadyS - 2 * (steadyS / 3)));
+	const int64_t steadyEnd = now();
+
+	/* Nobody there: attract; somebody again: tracking. */
+	camera->setPeople(0);
+	std::this_thread::sleep_for(1500ms);
+	EXPECT_EQ(app->state(), AppState::Attract);
+	camera->setPeople(1);
+	std::this_thread::sleep_for(1s);
+	EXPECT_EQ(app->state(), AppState::Tracking);
+
+	/* Unplug: the no-camera screen while retries run; replug: tracking, same process. */
+	const int64_t unplugAt = now();
+	camera->setPlugged(false);
+	std::this_thread::sleep_for(2s);
+	EXPECT_EQ(app->state(), AppState::NoCamera);
+	const int64_t replugAt = now();
+	camera->setPlugged(true);
+	std::this_thread::sleep_for(2s);
+	EXPECT_EQ(app->state(), AppState::Tracking);
+	EXPECT_EQ(app->metrics().cameraReconnects.load(), 1u);
+
+	/* A stalled pipeline: the watchdog pings must stop; they resume when it recovers. */
+	const int64_t stallAt = now();
+	pipeline->setStalled(true);
+	std::this_thread::sleep_for(2s);
+	const int64_t unstallAt = now();
+	pipeline->setStalled(false);
+	std::this_thread::sleep_for(1500ms);
+
+	app->requestStop();
+	runner.join();
+	EXPECT_EQ(status, 0);
+
+	const std::vector<FrameRecord> records = app->frameRecords();
+	ASSERT_FALSE(records.empty());
+
+	/* Frame rate and sensor-to-present latency over the steady window. */
+	std::vector<double> latencyMs;
+	for (const FrameRecord &r : records) {
+		if (r.sequence && r.presentNs >= steadyStart && r.presentNs < steadyEnd)
+			latencyMs.push_back(double(r.presentNs - r.capturedNs) * 1e-6);
+	}
+	double fps = double(latencyMs.size()) / (double(steadyEnd - steadyStart) * 1e-9);
+	double p50 = quantile(latencyMs, 0.5), p99 = quantile(latencyMs, 0.99);
+	std::printf("steady %d s: %zu frames, %.2f fps; latency p50 %.2f ms, p99 %.2f ms, p99-p50 %.2f ms\n", steadyS,
+		    latencyMs.size(), fps, p50, p99, p99 - p50);
+	EXPECT_GE(fps, 29.0);
+	EXPECT_LE(p99 - p50, 5.0);
+	EXPECT_EQ(app->metrics().framesDroppedDriver.load(), 0u);
+
+	/* Every tracking frame shows the weights of its own sensor frame and selected visitor. */
+	int checked = 0, wrong = 0;
+	for (const FrameRecord &r : records) {
+		if (!r.sequence || (r.state != AppState::Tracking && r.state != AppState::Switching) || r.trackId < 1 ||
+		    !r.trackInFrame)
+			continue;
+		auto truth = syntheticTruth(r.sequence, r.trackId - 1);
+		for (std::size_t i = 0; i < truth.size(); ++i)
+			wrong += std::fabs(truth[i] - r.weights[i]) > 0.5f / 255.0f + 1e-6f;
+		checked++;
+	}
+	EXPECT_GT(checked, 29 * steadyS);
+	EXPECT_EQ(wrong, 0);
+
+	/* The person button moved the avatar from visitor 1 to visitor 2; the avatar button to "fox". */
+	int trackBefore = -1, trackAfter = -1, avatarBefore = -1, avatarAfter = -1;
+	bool switching = false;
+	for (const FrameRecord &r : records) {
+		if (r.trackId > 0 && r.presentNs < personPressAt)
+			trackBefore = r.trackId;
+		if (r.trackId > 0 && r.presentNs > personPressAt + 500 * 1000000LL && r.presentNs < avatarPressAt)
+			trackAfter = r.trackId;
+		if (r.presentNs < avatarPressAt)
+			avatarBefore = r.avatar;
+		if (r.presentNs > avatarPressAt + 500 * 1000000LL && r.presentNs < steadyEnd)
+			avatarAfter = r.avatar;
+		switching |= r.state == AppState::Switching;
+	}
+	EXPECT_EQ(trackBefore, 1);
+	EXPECT_EQ(trackAfter, 2);
+	EXPECT_EQ(avatarBefore, 0);
+	EXPECT_EQ(avatarAfter, 1);
+	EXPECT_TRUE(switching);
+	EXPECT_EQ(app->metrics().buttonPresses[static_cast<int>(Button::NextPerson)].load(), 1u);
+	EXPECT_EQ(app->metrics().buttonPresses[static_cast<int>(Button::NextAvatar)].load(), 1u);
+
+	/* Unplug showed the no-camera screen; replug returned to tracking. */
+	bool noCamera = false, trackingAfterReplug = false;
+	for (const FrameRecord &r : records) {
+		noCamera |= r.state == AppState::NoCamera && r.presentNs > unplugAt && r.presentNs < replugAt;
+		trackingAfterReplug |= r.state == AppState::Tracking && r.presentNs > replugAt && r.presentNs < stallAt;
+	}
+	EXPECT_TRUE(noCamera);
+	EXPECT_TRUE(trackingAfterReplug);
+
+	/* systemd's view: READY=1, regular WATCHDOG=1 (gaps below WATCHDOG_USEC), none while stalled. */
+	auto ready = notify.times("READY=1");
+	ASSERT_EQ(ready.size(), 1u);
+	auto pings = notify.times("WATCHDOG=1");
+	double maxGapMs = 0;
+	int stalledPings = 0, pingsAfter = 0;
+	for (std::size_t i = 0; i < pings.size(); ++i) {
+		if (i && pings[i] < stallAt)
+			maxGapMs = std::max(maxGapMs, double(pings[i] - pings[i - 1]) * 1e-6);
+		/* One ping may still be due from frames completed just before the stall. */
+		if (pings[i] > stallAt + kWatchdogUsec * 1000 / 2 + 50000000 && pings[i] < unstallAt)
+			stalledPings++;
+		pingsAfter += pings[i] > unstallAt + 200000000;
+	}
+	std::printf("WATCHDOG=1: %zu pings, max gap %.0f ms (limit %lld ms), %d while stalled, %d after\n",
+		    pings.size(), maxGapMs, static_cast<long long>(kWatchdogUsec / 1000), stalledPings, pingsAfter);
+	EXPECT_GT(pings.size(), size_t(2 * steadyS));
+	EXPECT_LT(maxGapMs, kWatchdogUsec / 1000.0);
+	EXPECT_EQ(stalledPings, 0);
+	EXPECT_GT(pingsAfter, 0);
+	bool stopping = false;
+	for (const auto &m : notify.messages()) {
+		stopping |= m.text == "STOPPING=1";
+		EXPECT_EQ(m.pid, getpid());
+	}
+	EXPECT_TRUE(stopping);
+
+	/* The outputs: a video with the frames (complete once the display is closed), the metrics textfile. */
+	app.reset();
+	cv::VideoCapture video((dir / "out.avi").string());
+	ASSERT_TRUE(video.isOpened());
+	EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 29.0 * steadyS);
+	std::ifstream prom(dir / "facekiosk.prom");
+	std::string text((std::istreambuf_iterator<char>(prom)), std::istreambuf_iterator<char>());
+	EXPECT_NE(text.find("facekiosk_camera_reconnects_total 1\n"), std::string::npos) << text;
+	EXPECT_NE(text.find("facekiosk_button_presses_total{button=\"next_person\"} 1\n"), std::string::npos);
+}

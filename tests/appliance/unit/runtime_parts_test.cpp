@@ -1,0 +1,154 @@
+#include <cstring>
+#include <gtest/gtest.h>
+#include <thread>
+
+#include "appliance/mailbox.h"
+#include "appliance/metrics.h"
+#include "appliance/scanout.h"
+#include "appliance/state.h"
+#include "tests/support/alloc_counter.h"
+#include "tests/support/test_support.h"
+
+using namespace facekiosk::appliance;
+
+TEST(Mailbox, LatestWinsAndCountsDrops)
+{
+	Mailbox<int> m;
+	EXPECT_FALSE(m.take());
+	m.back() = 1;
+	EXPECT_FALSE(m.publish());
+	m.back() = 2;
+	EXPECT_TRUE(m.publish()) << "1 was never read: dropped";
+	ASSERT_TRUE(m.take());
+	EXPECT_EQ(m.front(), 2);
+	EXPECT_FALSE(m.take());
+	EXPECT_EQ(m.front(), 2);
+	EXPECT_EQ(m.dropped(), 1u);
+}
+
+TEST(Mailbox, ReaderNeverSeesOlderThanWhatItSaw)
+{
+	Mailbox<std::array<uint64_t, 64>> m;
+	constexpr uint64_t kN = 200000;
+	std::thread writer([&] {
+		for (uint64_t i = 1; i <= kN; ++i) {
+			m.back().fill(i); /* a torn slot would mix values */
+			(void)m.publish();
+		}
+	});
+	uint64_t last = 0;
+	bool torn = false, backwards = false;
+	while (last < kN) {
+		if (!m.waitFor(std::chrono::milliseconds(100)))
+			continue;
+		const auto &v = m.front();
+		for (uint64_t x : v)
+			torn |= x != v[0];
+		backwards |= v[0] <= last;
+		last = v[0];
+	}
+	writer.join();
+	EXPECT_FALSE(torn);
+	EXPECT_FALSE(backwards);
+}
+
+TEST(Mailbox, PublishAndTakeDoNotAllocate)
+{
+	Mailbox<std::array<float, 128>> m;
+	facekiosk::test::AllocCounter counter;
+	for (int i = 0; i < 1000; ++i) {
+		m.back()[0] = float(i);
+		(void)m.publish();
+		(void)m.take();
+	}
+	EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(LatencyHistogram, Quantiles)
+{
+	LatencyHistogram h;
+	EXPECT_EQ(h.quantileMs(0.5), 0.0);
+	for (int i = 1; i <= 100; ++i)
+		h.add(int64_t(i) * 1000000); /* 1..100 ms */
+	EXPECT_NEAR(h.quantileMs(0.5), 50.0, 0.2);
+	EXPECT_NEAR(h.quantileMs(0.99), 99.0, 0.2);
+	h.add(int64_t(10) * 1000 * 1000000); /* 10 s lands in the overflow bucket */
+	EXPECT_EQ(h.count(), 101u);
+	h.reset();
+	EXPECT_EQ(h.count(), 0u);
+}
+
+TEST(Metrics, PrometheusTextAndAtomicWrite)
+{
+	Metrics m;
+	m.framesPresented = 42;
+	m.buttonPresses[static_cast<int>(Button::NextAvatar)] = 3;
+	m.usbErrors = 7;
+	MetricsSnapshot s;
+	s.fps = 29.5;
+	s.latencyP50Ms = 12;
+	s.processStarts = 4;
+	s.state = "tracking";
+	std::string text = formatPrometheus(m, s);
+	EXPECT_NE(text.find("# TYPE facekiosk_fps gauge\nfacekiosk_fps 29.5\n"), std::string::npos) << text;
+	EXPECT_NE(text.find("facekiosk_latency_seconds{quantile=\"0.5\"} 0.012\n"), std::string::npos);
+	EXPECT_NE(text.find("facekiosk_frames_presented_total 42\n"), std::string::npos);
+	EXPECT_NE(text.find("facekiosk_button_presses_total{button=\"next_avatar\"} 3\n"), std::string::npos);
+	EXPECT_NE(text.find("facekiosk_usb_errors_total 7\n"), std::string::npos);
+	EXPECT_NE(text.find("facekiosk_state{state=\"tracking\"} 1\n"), std::string::npos);
+	EXPECT_NE(text.find("facekiosk_state{state=\"attract\"} 0\n"), std::string::npos);
+
+	auto dir = facekiosk::test::makeTempDir("metrics");
+	std::string path = (dir / "facekiosk.prom").string();
+	ASSERT_EQ(writeFileAtomically(path, text), 0);
+	EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+	EXPECT_EQ(previousProcessStarts(path), 4u);
+	EXPECT_EQ(previousProcessStarts((dir / "absent.prom").string()), 0u);
+	EXPECT_LT(writeFileAtomically((dir / "no/such/dir.prom").string(), text), 0);
+}
+
+TEST(StateMachine, Transitions)
+{
+	constexpr int64_t kMs = 1000000;
+	StateMachine sm(2000);
+	EXPECT_EQ(sm.update(CameraState::Starting, -1, 0, 0), AppState::Starting);
+	EXPECT_EQ(sm.update(CameraState::Absent, -1, 10 * kMs, 0), AppState::NoCamera);
+	EXPECT_EQ(sm.update(CameraState::Streaming, 0, 20 * kMs, 0), AppState::Attract);
+	EXPECT_EQ(sm.update(CameraState::Streaming, 1, 30 * kMs, 0), AppState::Tracking);
+	EXPECT_EQ(sm.update(CameraState::Streaming, 0, 1000 * kMs, 0), AppState::Tracking) << "held through a short gap";
+	EXPECT_EQ(sm.update(CameraState::Streaming, 0, 2100 * kMs, 0), AppState::Attract);
+	EXPECT_EQ(sm.update(CameraState::Streaming, 2, 2200 * kMs, 2500 * kMs), AppState::Switching);
+	EXPECT_EQ(sm.update(CameraState::Streaming, 2, 2600 * kMs, 2500 * kMs), AppState::Tracking);
+	EXPECT_EQ(sm.update(CameraState::Absent, -1, 2700 * kMs, 0), AppState::NoCamera);
+	EXPECT_EQ(sm.update(CameraState::Streaming, -1, 2800 * kMs, 0), AppState::Attract) << "replugged: nobody yet";
+}
+
+TEST(Tilt, KeepsHeadCentred)
+{
+	EXPECT_FALSE(tiltCorrection(0, 0.02, 1.2, 15)) << "inside the dead band";
+	auto up = tiltCorrection(0, 0.3, 1.2, 15);
+	ASSERT_TRUE(up);
+	EXPECT_NEAR(*up, 14.04, 0.1);
+	auto clamped = tiltCorrection(10, 0.6, 1.0, 15);
+	ASSERT_TRUE(clamped);
+	EXPECT_EQ(*clamped, 15);
+	EXPECT_FALSE(tiltCorrection(15, 0.6, 1.0, 15)) << "already at the limit";
+	EXPECT_FALSE(tiltCorrection(0, 0.3, 0.0, 15)) << "no depth";
+}
+
+TEST(Scanout, LetterboxesAndConverts)
+{
+	std::vector<uint8_t> src(4 * 2 * 4, 0);
+	for (int i = 0; i < 8; ++i) {
+		src[i * 4 + 0] = 255; /* red */
+	}
+	Scanout s;
+	s.configure(4, 2, 8, 8, Scanout::Format{});
+	std::vector<uint8_t> dst(8 * 8 * 4, 0xAA);
+	s.blit(RgbaView{src, 4, 2}, dst.data(), 8 * 4);
+	uint32_t top, mid;
+	std::memcpy(&top, &dst[0], 4);
+	std::memcpy(&mid, &dst[(4 * 8 + 3) * 4], 4);
+	EXPECT_EQ(top, 0u) << "bar above the picture";
+	EXPECT_EQ(mid, 0x00FF0000u) << "XRGB8888 red";
+}
