@@ -1,4 +1,7 @@
-/* facekiosk-avatar-shots: render the procedural heads to PNG (docs/images/avatar-*.png). */
+/*
+ * facekiosk-avatar-shots OUTDIR: render each default avatar at neutral and key expressions
+ * (docs/images/avatar-<name>-<expression>.png, 320x240, 2x supersampled) plus a contact sheet.
+ */
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -6,65 +9,70 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/avatar/procedural_head.h"
-#include "pipeline/render/renderer.h"
+#include "pipeline/avatar/avatar_renderer.h"
+#include "pipeline/avatar/default_avatars.h"
 
 using namespace facekiosk::pipeline;
 
 namespace {
 
-std::vector<cv::Mat> gSheet;
+struct Expression {
+	const char *name;
+	std::vector<std::pair<const char *, float>> weights;
+};
 
-int shoot(Renderer &r, int meshId, const std::string &path, float yawRad, bool landmarks, const ProceduralHead &head)
-{
-	RenderParams p;
-	const int ss = 2; /* supersample for the docs */
-	p.camera = {480 * ss, 360 * ss, 760.0f * ss, 760.0f * ss, 240.0f * ss, 170.0f * ss, 0.1f, 10.0f};
-	p.backgroundRgb = {0.16f, 0.18f, 0.22f};
-	std::vector<uint8_t> rgba(p.camera.width * p.camera.height * 4);
-	DrawItem it;
-	it.meshId = meshId;
-	float c = std::cos(yawRad), s = std::sin(yawRad);
-	it.modelToCamera = {c, 0, -s, 0, 0, 1, 0, 0, s, 0, c, 0, 0, 0.015f, -0.62f, 1};
-	if (r.render(p, std::span(&it, 1), {rgba, {}}) < 0)
-		return 1;
-	cv::Mat img(p.camera.height, p.camera.width, CV_8UC4, rgba.data()), bgr, small;
-	cv::cvtColor(img, bgr, cv::COLOR_RGBA2BGR);
-	if (landmarks) {
-		for (uint32_t v : head.landmarks) {
-			const auto &q = head.mesh.positions[v];
-			float x = c * q[0] + s * q[2], y = q[1] + 0.015f, z = -s * q[0] + c * q[2] - 0.62f;
-			cv::circle(bgr, {static_cast<int>(p.camera.cxPx + p.camera.fxPx * x / -z), static_cast<int>(p.camera.cyPx - p.camera.fyPx * y / -z)},
-				   3, {0, 0, 255}, -1);
-		}
-	}
-	cv::resize(bgr, small, {480, 360}, 0, 0, cv::INTER_AREA);
-	gSheet.push_back(small.clone());
-	return cv::imwrite(path, small) ? 0 : 1;
-}
+const std::vector<Expression> kExpressions = {
+	{"neutral", {}},
+	{"jawopen", {{"jawOpen", 1.0f}}},
+	{"smile", {{"mouthSmile_L", 1.0f}, {"mouthSmile_R", 1.0f}, {"cheekSquint_L", 0.5f}, {"cheekSquint_R", 0.5f}}},
+	{"blink", {{"eyeBlink_L", 1.0f}, {"eyeBlink_R", 1.0f}}},
+	{"browraise", {{"browInnerUp_L", 1.0f}, {"browInnerUp_R", 1.0f}, {"browOuterUp_L", 1.0f}, {"browOuterUp_R", 1.0f}}},
+	{"frown", {{"browDown_L", 1.0f}, {"browDown_R", 1.0f}, {"mouthFrown_L", 1.0f}, {"mouthFrown_R", 1.0f}}},
+	{"surprise", {{"jawOpen", 0.45f}, {"browInnerUp_L", 1.0f}, {"browInnerUp_R", 1.0f}, {"browOuterUp_L", 0.8f},
+		      {"browOuterUp_R", 0.8f}, {"eyeWide_L", 1.0f}, {"eyeWide_R", 1.0f}}},
+	{"pucker", {{"mouthPucker", 1.0f}}},
+	{"wink", {{"eyeBlink_L", 1.0f}, {"mouthSmile_L", 0.7f}}},
+};
 
 } /* namespace */
 
 int main(int argc, char **argv)
 {
 	std::string out = argc > 1 ? argv[1] : ".";
-	auto r = createRenderer(960, 720);
-	if (!r)
-		return 1;
-	for (const HeadStyle &st : {humanHeadStyle(), stylisedHeadStyle()}) {
-		ProceduralHead head = makeProceduralHead(st);
-		std::printf("%s: %zu vertices, %zu triangles\n", st.name.c_str(), head.mesh.positions.size(), head.mesh.triangles.size());
-		int id = r->addMesh(head.mesh);
-		if (id < 0)
+	const int ss = 2, w = 320, h = 240;
+	std::vector<cv::Mat> rows;
+	for (const std::string &name : defaultAvatarNames()) {
+		auto avatar = buildDefaultAvatar(name);
+		if (!avatar)
 			return 1;
-		shoot(*r, id, out + "/shot-" + st.name + "-front.png", 0.0f, false, head);
-		shoot(*r, id, out + "/shot-" + st.name + "-side.png", 0.6f, false, head);
-		shoot(*r, id, out + "/shot-" + st.name + "-landmarks.png", 0.0f, true, head);
+		auto r = AvatarRenderer::create(*avatar, w * ss, h * ss);
+		if (!r)
+			return 1;
+		r->setBackground({0.16f, 0.18f, 0.22f});
+		std::vector<uint8_t> rgba(w * ss * h * ss * 4);
+		std::vector<cv::Mat> tiles;
+		for (const Expression &e : kExpressions) {
+			BlendshapeWeights wts{};
+			for (const auto &[n, v] : e.weights)
+				wts[*blendshapeIndex(n)] = v;
+			r->setWeights(wts);
+			r->setHeadPose(std::string(e.name) == "wink" ? 0.25f : 0.0f, 0, 0, {0, 0, 0});
+			if (r->render(rgba) < 0)
+				return 1;
+			cv::Mat img(h * ss, w * ss, CV_8UC4, rgba.data()), bgr, small;
+			cv::cvtColor(img, bgr, cv::COLOR_RGBA2BGR);
+			cv::resize(bgr, small, {w, h}, 0, 0, cv::INTER_AREA);
+			cv::imwrite(out + "/avatar-" + name + "-" + e.name + ".png", small);
+			cv::putText(small, e.name, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {230, 230, 230}, 1, cv::LINE_AA);
+			tiles.push_back(small);
+		}
+		cv::Mat row;
+		cv::hconcat(tiles, row);
+		rows.push_back(row);
 	}
-	cv::Mat rows[2], sheet;
-	cv::hconcat(std::vector<cv::Mat>(gSheet.begin(), gSheet.begin() + 3), rows[0]);
-	cv::hconcat(std::vector<cv::Mat>(gSheet.begin() + 3, gSheet.begin() + 6), rows[1]);
-	cv::vconcat(rows, 2, sheet);
-	cv::imwrite(out + "/sheet.png", sheet);
+	cv::Mat sheet;
+	cv::vconcat(rows, sheet);
+	cv::resize(sheet, sheet, {}, 0.75, 0.75, cv::INTER_AREA);
+	cv::imwrite(out + "/avatar-sheet.png", sheet);
 	return 0;
 }

@@ -1,0 +1,211 @@
+/* From a neutral mesh, its landmarks and the control templates to an avatar (docs/avatars.md). */
+#include "pipeline/avatar/avatar_builder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "pipeline/assets/obj_io.h"
+#include "pipeline/log.h"
+#include "pipeline/render/materials.h"
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+constexpr float kSparseThresholdM = 1e-7f;
+
+bool follows(uint8_t material)
+{
+	return material == static_cast<uint8_t>(Material::Teeth) || material == static_cast<uint8_t>(Material::Tongue) ||
+	       material == static_cast<uint8_t>(Material::MouthInterior);
+}
+
+const char *methodName(DeformMethod m)
+{
+	return m == DeformMethod::Aoi ? "aoi" : "laplacian";
+}
+
+} /* namespace */
+
+std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t, 68> &landmarks,
+				  const std::vector<ControlTemplate> &templates, const AvatarBuildOptions &options,
+				  std::string *error)
+{
+	const size_t n = neutral.positions.size();
+	for (size_t i = 0; i < landmarks.size(); ++i) {
+		if (landmarks[i] >= n) {
+			if (error)
+				*error = "landmark " + std::to_string(i) + " is vertex " + std::to_string(landmarks[i]) +
+					 ", out of range (the mesh has " + std::to_string(n) + " vertices)";
+			return std::nullopt;
+		}
+	}
+	auto gen = BlendshapeGenerator::create(neutral, landmarks, options.generator, error);
+	if (!gen)
+		return std::nullopt;
+
+	/* Free components that follow (teeth, tongue, mouth parts off the controlled surface) move rigidly
+	 * with the mean of the controlled vertices nearest their centroid. */
+	std::vector<uint8_t> vertexMaterial(n, 0);
+	for (size_t t = 0; t < neutral.materials.size() && t < neutral.triangles.size(); ++t)
+		for (uint32_t v : neutral.triangles[t])
+			vertexMaterial[v] = neutral.materials[t];
+	const std::vector<bool> &controlled = gen->controlled();
+	std::vector<uint32_t> parent(n);
+	for (size_t v = 0; v < n; ++v)
+		parent[v] = static_cast<uint32_t>(v);
+	auto find = [&parent](uint32_t x) {
+		while (parent[x] != x)
+			x = parent[x] = parent[parent[x]];
+		return x;
+	};
+	for (const auto &t : neutral.triangles) {
+		parent[find(t[0])] = find(t[1]);
+		parent[find(t[1])] = find(t[2]);
+	}
+	struct Follower {
+		std::vector<uint32_t> vertices;
+		std::vector<uint32_t> anchors;
+	};
+	std::vector<Follower> followers;
+	{
+		std::vector<int> compOf(n, -1);
+		for (size_t v = 0; v < n; ++v) {
+			if (controlled[v] || !follows(vertexMaterial[v]))
+				continue;
+			uint32_t root = find(static_cast<uint32_t>(v));
+			if (compOf[root] < 0) {
+				compOf[root] = static_cast<int>(followers.size());
+				followers.emplace_back();
+			}
+			followers[compOf[root]].vertices.push_back(static_cast<uint32_t>(v));
+		}
+		constexpr size_t kAnchors = 16;
+		for (Follower &f : followers) {
+			std::array<double, 3> c{0, 0, 0};
+			for (uint32_t v : f.vertices)
+				for (int k = 0; k < 3; ++k)
+					c[k] += neutral.positions[v][k] / static_cast<double>(f.vertices.size());
+			std::vector<std::pair<double, uint32_t>> byDistance;
+			for (size_t v = 0; v < n; ++v) {
+				if (!controlled[v])
+					continue;
+				const auto &q = neutral.positions[v];
+				byDistance.push_back({(q[0] - c[0]) * (q[0] - c[0]) + (q[1] - c[1]) * (q[1] - c[1]) + (q[2] - c[2]) * (q[2] - c[2]),
+						      static_cast<uint32_t>(v)});
+			}
+			size_t k = std::min(kAnchors, byDistance.size());
+			std::partial_sort(byDistance.begin(), byDistance.begin() + k, byDistance.end());
+			for (size_t i = 0; i < k; ++i)
+				f.anchors.push_back(byDistance[i].second);
+		}
+	}
+
+	std::array<std::array<float, 3>, 68> lmPos;
+	for (size_t i = 0; i < 68; ++i)
+		lmPos[i] = neutral.positions[landmarks[i]];
+
+	Avatar a;
+	a.name = options.name;
+	a.mesh = neutral;
+	a.landmarks = landmarks;
+	if (a.mesh.normals.size() != n)
+		computeVertexNormals(a.mesh.positions, a.mesh.triangles, a.mesh.normals);
+	if (a.mesh.colors.size() != n) {
+		a.mesh.colors.resize(n);
+		for (size_t v = 0; v < n; ++v)
+			a.mesh.colors[v] = kMaterialLooks[vertexMaterial[v] < kMaterialLooks.size() ? vertexMaterial[v] : 0].baseRgb;
+	}
+	if (a.mesh.materials.size() != a.mesh.triangles.size())
+		a.mesh.materials.assign(a.mesh.triangles.size(), static_cast<uint8_t>(Material::Skin));
+
+	std::vector<std::array<float, 3>> deltas;
+	for (const ControlTemplate &t : templates) {
+		AvatarShape s;
+		s.name = t.name;
+		if (!t.moves.empty()) {
+			auto d = controlDisplacements(t, lmPos);
+			if (gen->generate(d, deltas) < 0) {
+				if (error)
+					*error = "blendshape " + t.name + " could not be generated";
+				return std::nullopt;
+			}
+			for (const Follower &f : followers) {
+				std::array<float, 3> mean{0, 0, 0};
+				for (uint32_t c : f.anchors)
+					for (int k = 0; k < 3; ++k)
+						mean[k] += deltas[c][k] / static_cast<float>(f.anchors.size());
+				for (uint32_t v : f.vertices)
+					deltas[v] = mean;
+			}
+			for (size_t v = 0; v < n; ++v) {
+				const auto &dv = deltas[v];
+				if (std::fabs(dv[0]) > kSparseThresholdM || std::fabs(dv[1]) > kSparseThresholdM ||
+				    std::fabs(dv[2]) > kSparseThresholdM) {
+					s.vertices.push_back(static_cast<uint32_t>(v));
+					s.deltasM.push_back(dv);
+				}
+			}
+		}
+		a.shapes.push_back(std::move(s));
+	}
+	nlohmann::ordered_json meta;
+	meta["generator"] = "facekiosk avatar-build";
+	meta["method"] = methodName(options.generator.method);
+	meta["iterations"] = options.generator.iterations;
+	meta["aoiPropagationSteps"] = options.generator.aoiPropagationSteps;
+	meta["aoiControlWeight"] = options.generator.aoiControlWeight;
+	meta["aoiScale"] = options.generator.aoiScale;
+	meta["constraintWeight"] = options.generator.constraintWeight;
+	meta["source"] = options.source;
+	meta["units"] = "metres";
+	a.metadataJson = meta.dump();
+	return a;
+}
+
+std::optional<std::array<uint32_t, 68>> readLandmarkIndices(const std::filesystem::path &path, size_t vertexCount,
+								  std::string *error)
+{
+	auto fail = [&](const std::string &problem) -> std::optional<std::array<uint32_t, 68>> {
+		if (error)
+			*error = path.string() + ": " + problem;
+		return std::nullopt;
+	};
+	std::ifstream in(path);
+	if (!in)
+		return fail("cannot open the landmark file");
+	nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+	if (j.is_discarded())
+		return fail("not valid JSON");
+	const nlohmann::json *list = &j;
+	if (j.is_object()) {
+		if (j.contains("landmarks"))
+			list = &j["landmarks"];
+		else if (j.contains("idx_to_landmark_verts"))
+			list = &j["idx_to_landmark_verts"];
+		else
+			return fail("no \"landmarks\" (or ICT \"idx_to_landmark_verts\") array");
+	}
+	if (!list->is_array())
+		return fail("the landmarks are not an array");
+	if (list->size() != 68)
+		return fail("expected 68 landmark vertex indices (iBUG order), found " + std::to_string(list->size()));
+	std::array<uint32_t, 68> out{};
+	for (size_t i = 0; i < 68; ++i) {
+		const auto &e = (*list)[i];
+		if (!e.is_number_integer() || e.get<int64_t>() < 0)
+			return fail("landmark " + std::to_string(i) + " is not a vertex index");
+		int64_t v = e.get<int64_t>();
+		if (vertexCount > 0 && static_cast<uint64_t>(v) >= vertexCount)
+			return fail("landmark " + std::to_string(i) + " is vertex " + std::to_string(v) +
+				    ", out of range (the mesh has " + std::to_string(vertexCount) + " vertices)");
+		out[i] = static_cast<uint32_t>(v);
+	}
+	return out;
+}
+
+} /* namespace facekiosk::pipeline */
