@@ -70,6 +70,7 @@ struct Stream {
 	uint32_t timestamp = 0;
 	uint8_t seq = 0;
 	bool exhausted = false;
+	Clock::time_point dataFrom{}; /* no data before this (sensor start-up) */
 };
 
 } /* namespace */
@@ -79,9 +80,10 @@ struct Stream {
 std::optional<FaultSpec> parseFaultSpec(std::string_view spec)
 {
 	FaultSpec f;
+	const std::string whole(spec);
 	auto fail = [&](std::string_view item) {
 		log().error("emulator: bad fault '{}' in '{}' (loss=P,corrupt=P,gap=P,stall=N:MS,unplug=N,replug=MS)",
-			    std::string(item), std::string(spec));
+			    std::string(item), whole);
 		return std::nullopt;
 	};
 	auto toInt = [](std::string_view s, int *out) {
@@ -171,6 +173,15 @@ struct DeviceModel::Impl {
 
 	/* ----------------------------------------------------------------- camera commands */
 
+	/* A stream still waiting for its first frame waits until the host's configuration settles. */
+	void settle()
+	{
+		for (Stream &st : streams) {
+			if (st.running && st.framesStarted == 0)
+				st.dataFrom = options.now() + std::chrono::milliseconds(options.streamStartDelayMs);
+		}
+	}
+
 	void queueReply(const CamCommand &cmd, std::span<const uint8_t> payload)
 	{
 		int n = buildReply(cmd.header.cmd, cmd.header.tag, payload, reply);
@@ -188,6 +199,7 @@ struct DeviceModel::Impl {
 	void camCommand(const CamCommand &cmd)
 	{
 		stats.camCommands++;
+		settle();
 		uint8_t p[kMaxReplyBytes] = {};
 		int n = -EINVAL;
 		switch (Opcode(cmd.header.cmd)) {
@@ -274,6 +286,7 @@ struct DeviceModel::Impl {
 		s.microframe = 0;
 		s.nextFrameAt = 0;
 		s.framesStarted = 0;
+		s.dataFrom = options.now() + std::chrono::milliseconds(options.streamStartDelayMs);
 	}
 
 	/* ----------------------------------------------------------------- iso */
@@ -321,6 +334,10 @@ struct DeviceModel::Impl {
 		if (s.packet >= s.geometry.packetsPerFrame) {
 			if (mf < s.nextFrameAt || s.exhausted)
 				return 0;
+			if (s.framesStarted == 0 && (replyBytes > 0 || options.now() < s.dataFrom)) {
+				s.nextFrameAt = mf + 1; /* the 30 fps grid starts with the first frame */
+				return 0;
+			}
 			if (!loadFrame(s)) {
 				s.exhausted = true;
 				return 0;
@@ -508,6 +525,8 @@ int DeviceModel::control(Function function, const SetupPacket &setup, std::span<
 			/* No reply queued: a zero-length data stage, never a STALL (libfreenect would fail). */
 			size_t n = std::min(d.replyBytes, stage.size());
 			std::memcpy(stage.data(), d.reply.data(), n);
+			if (d.replyBytes)
+				d.settle();
 			d.replyBytes = 0;
 			ret = int(n);
 		}

@@ -130,7 +130,13 @@ struct DeviceOptions {
 	uint64_t seed = 1;
 	/* IN polls answered with 0 bytes ("busy") before a camera reply is given, as real firmware does. */
 	int busyPollsPerReply = 1;
-	/* The clock for stalls and replug; tests substitute a fake one. */
+	/*
+	 * A started stream's first frame waits until no camera command or reply happened for this long
+	 * (and no reply is pending), as the real sensor needs a moment. libfreenect marks a stream running only after its last start register
+	 * write: frames an unpaced emulator finished before then would be dropped by it.
+	 */
+	int streamStartDelayMs = 50;
+	/* The clock for stalls, stream start and replug; tests substitute a fake one. */
 	std::function<Clock::time_point()> now = [] { return Clock::now(); };
 };
 

@@ -28,6 +28,8 @@ constexpr int kHotplugPollMs = 5;
 constexpr gint64 kMaxPaceLagUs = 100000;
 /* Longest a paced reap is held back: one 16-packet transfer is 2 ms. */
 constexpr gint64 kMaxParkUs = 4000;
+/* Reaps in a row before one EAGAIN: two rings' worth of transfers. */
+constexpr int kMaxReapBurst = 32;
 
 std::string hex(std::span<const uint8_t> bytes)
 {
@@ -63,6 +65,7 @@ struct UmockdevKinect::Impl {
 		UMockdevIoctlClient *parkedClient = nullptr;
 		UMockdevIoctlData *parkedArg = nullptr;
 		GSource *parkedTimer = nullptr;
+		int reapBurst = 0; /* URBs reaped since the last EAGAIN */
 	};
 
 	static gboolean onIoctl(UMockdevIoctlBase *, UMockdevIoctlClient *client, gpointer user)
@@ -467,7 +470,21 @@ gboolean UmockdevKinect::Impl::handleIoctl(Node &node, UMockdevIoctlClient *clie
 	UMockdevIoctlData *arg = umockdev_ioctl_client_get_arg(client);
 
 	if (req == USBDEVFS_REAPURB || req == USBDEVFS_REAPURBNDELAY) {
-		if (reap(node, client, arg) || (node.present && park(node, client, arg)))
+		/*
+		 * libusb reaps until EAGAIN, and an unpaced client resubmits from its callback, so without a
+		 * break its event loop would never return to the caller (libfreenect's register writes).
+		 */
+		if (node.reapBurst >= kMaxReapBurst) {
+			node.reapBurst = 0;
+			umockdev_ioctl_client_complete(client, -1, EAGAIN);
+			return TRUE;
+		}
+		if (reap(node, client, arg)) {
+			node.reapBurst++;
+			return TRUE;
+		}
+		node.reapBurst = 0;
+		if (node.present && park(node, client, arg))
 			return TRUE;
 		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
 		return TRUE;

@@ -336,10 +336,11 @@ std::unique_ptr<FakenectWriter> FakenectWriter::create(const std::filesystem::pa
 	std::filesystem::path index = dir / "INDEX.txt";
 	int fd = ::open(index.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
 	if (fd < 0) {
-		if (errno == EEXIST)
+		const int err = errno;
+		if (err == EEXIST)
 			log().error("fakenect: {} exists; refusing to overwrite a recording", index.string());
 		else
-			log().error("fakenect: cannot create {}: {}", index.string(), std::strerror(errno));
+			log().error("fakenect: cannot create {}: {}", index.string(), std::strerror(err));
 		return nullptr;
 	}
 	std::unique_ptr<FakenectWriter> writer(new FakenectWriter());
@@ -416,7 +417,8 @@ std::unique_ptr<FakenectReader> FakenectReader::open(const std::filesystem::path
 	std::filesystem::path index = dir / "INDEX.txt";
 	std::FILE *fp = std::fopen(index.c_str(), "re");
 	if (!fp) {
-		log().error("fakenect: cannot open {}: {}", index.string(), std::strerror(errno));
+		const int err = errno;
+		log().error("fakenect: cannot open {}: {}", index.string(), std::strerror(err));
 		return nullptr;
 	}
 	std::unique_ptr<FakenectReader> reader(new FakenectReader());

@@ -55,6 +55,7 @@ protected:
 		ASSERT_TRUE(spec);
 		options.faults = *spec;
 		options.seed = 42;
+		options.streamStartDelayMs = startDelayMs_;
 		options.now = [this] { return clock_.now(); };
 		model_ = DeviceModel::create(std::move(source), options);
 		ASSERT_TRUE(model_);
@@ -131,6 +132,7 @@ protected:
 	}
 
 	FakeClock clock_;
+	int startDelayMs_ = 0;
 	std::unique_ptr<DeviceModel> model_;
 	uint16_t tag_ = 0;
 };
@@ -250,6 +252,19 @@ TEST_F(ModelTest, DepthStreamIsLibfreenectExact)
 	writeReg(kRegDepthStream, 0);
 	EXPECT_FALSE(model_->streaming(StreamType::Depth));
 	EXPECT_EQ(packet(kDepthEndpoint).len, 0);
+}
+
+TEST_F(ModelTest, DataStartsAfterTheSensorStartDelay)
+{
+	startDelayMs_ = 50;
+	make();
+	startDepth();
+	for (int i = 0; i < 1000; i++)
+		ASSERT_EQ(packet(kDepthEndpoint).len, 0);
+	clock_.advance(std::chrono::milliseconds(50));
+	Packet p = packet(kDepthEndpoint);
+	ASSERT_EQ(p.len, 1760);
+	EXPECT_EQ(p.bytes[3], 0x71);
 }
 
 TEST_F(ModelTest, ColourIsTheGrbgMosaicOfTheSource)
