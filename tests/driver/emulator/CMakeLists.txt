@@ -12,3 +12,10 @@ facekiosk_add_test(facekiosk-test-emulator-libusb
 	ENV "ASAN_OPTIONS=verify_asan_link_order=0"
 	LABELS unit
 	TIMEOUT 120)
+
+facekiosk_add_test(facekiosk-test-emulator-cli
+	SOURCES emulator_cli_test.cpp
+	LABELS unit
+	TIMEOUT 120)
+add_dependencies(facekiosk-test-emulator-cli facekiosk-emulator)
+target_compile_definitions(facekiosk-test-emulator-cli PRIVATE EMULATOR="$<TARGET_FILE:facekiosk-emulator>")
