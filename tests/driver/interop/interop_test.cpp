@@ -215,6 +215,19 @@ TEST(Interop, FakenectRecordOfTheEmulatorReadsBackAsServed)
 	EXPECT_GT(accelSeen, 0u);
 }
 
+TEST(Interop, LibfreenectSurvivesInjectedFaults)
+{
+	/* Loss, garbled headers, sequence gaps and a stall on a looping recording: libfreenect still gets
+	 * its frames (its own loss handling is what it is; ours is tested in the driver's tests). */
+	auto tmp = test::makeTempDir("interop");
+	makeRecording(tmp / "rec");
+	std::filesystem::create_directories(tmp / "out");
+	pid_t pid = spawn({EMULATOR, "--recording", (tmp / "rec").string(), "--loop", "--seed", "7", "--faults",
+			   "loss=0.005,corrupt=0.002,gap=0.002,stall=5:300", "--", FREENECT_CLIENT,
+			   (tmp / "out").string(), std::to_string(kFrames), "bayer"});
+	EXPECT_EQ(wait(pid, std::chrono::seconds(120)), 0);
+}
+
 TEST(Interop, FakenectReplaysOurRecordingByteIdentically)
 {
 	auto tmp = test::makeTempDir("interop");
