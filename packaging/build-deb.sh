@@ -1,21 +1,29 @@
 #!/usr/bin/env bash
 # packaging/build-deb.sh [OUTDIR]: build facekiosk_<version>_<arch>.deb from this checkout.
 #
-# Exports the checkout (its tracked files, as they are in the work tree; --head: the committed HEAD
-# instead) to a scratch tree, copies packaging/debian/ to that tree's root, runs
+# Exports the checkout (the files git tracks or would track, i.e. not ignored, as they are in the
+# work tree: what a CMake build of the checkout sees; --head: the committed HEAD instead) to a scratch tree, copies packaging/debian/ to that tree's root, runs
 # `dpkg-buildpackage -us -uc -b` there, then lintian on the result. The .deb, .buildinfo, .changes
 # and lintian.txt land in OUTDIR (default: build-deb/ in the checkout).
 #
 # Needs the Build-Depends of packaging/debian/control plus dpkg-dev, debhelper, fakeroot and lintian
 # (all in tools/apt-packages.txt). FACEKIOSK_JOBS sets the build's parallelism (default: nproc).
+#
+# --prebuilt BUILD_DIR: do not compile; package what `cmake --install BUILD_DIR` installs (a build
+# of this checkout whose targets are all built, e.g. build/ after tools/dev.sh build). The rest of
+# the package (unit, udev, sysusers, config, maintainer scripts) and the dh steps are the same.
 set -euo pipefail
 
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 from_head=no
-if [ "${1:-}" = "--head" ]; then
-	from_head=yes
-	shift
-fi
+prebuilt=
+while [ $# -gt 0 ]; do
+	case "$1" in
+	--head) from_head=yes; shift ;;
+	--prebuilt) prebuilt=$(realpath "${2:?--prebuilt needs a CMake build directory}"); shift 2 ;;
+	*) break ;;
+	esac
+done
 out=$(realpath -m "${1:-$top/build-deb}")
 jobs=${FACEKIOSK_JOBS:-$(nproc)}
 version=$(dpkg-parsechangelog -l "$top/packaging/debian/changelog" -S Version)
@@ -27,15 +35,15 @@ mkdir -p "$src" "$out"
 if [ "$from_head" = yes ]; then
 	git -C "$top" archive --format=tar HEAD | tar -x -C "$src"
 else
-	# Tracked files with their work-tree content: what a developer is about to commit.
-	(cd "$top" && git ls-files -z --cached | while IFS= read -r -d '' f; do
+	# Tracked and untracked-but-not-ignored files with their work-tree content.
+	(cd "$top" && git ls-files -z --cached --others --exclude-standard | while IFS= read -r -d '' f; do
 		[ -e "$f" ] && printf '%s\0' "$f"
 	done | tar --null -T - -c -f -) | tar -x -C "$src"
 fi
 rm -rf "$src/debian"
 cp -a "$top/packaging/debian" "$src/debian"
 
-(cd "$src" && DEB_BUILD_OPTIONS="nocheck parallel=$jobs ${DEB_BUILD_OPTIONS:-}" \
+(cd "$src" && FACEKIOSK_PREBUILT=$prebuilt DEB_BUILD_OPTIONS="nocheck parallel=$jobs ${DEB_BUILD_OPTIONS:-}" \
 	dpkg-buildpackage -us -uc -b)
 
 rm -f "$out"/facekiosk_*.deb "$out"/facekiosk-dbgsym_*.deb "$out"/facekiosk_*.buildinfo "$out"/facekiosk_*.changes

@@ -19,6 +19,12 @@ if(NOT FACEKIOSK_DRIVER_ONLY AND TARGET facekiosk-usbip-kinect)
 		SOURCES vm_boot_test.cpp
 		LABELS vm
 		TIMEOUT 3600)
+	# The .deb is packaged from this build tree (packaging/build-deb.sh --prebuilt).
 	add_dependencies(facekiosk-test-vm-boot facekiosk-usbip-kinect)
+	foreach(t facekioskd facekiosk default-avatars)
+		if(TARGET ${t})
+			add_dependencies(facekiosk-test-vm-boot ${t})
+		endif()
+	endforeach()
 	set_tests_properties(facekiosk-test-vm-boot PROPERTIES RUN_SERIAL TRUE)
 endif()

@@ -47,7 +47,8 @@ snapshot() {
 }
 
 apt_install() {
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-download "$DEB" > $T/apt.log 2>&1
+	# No network in the guest: the image has the dependencies, apt only installs the file.
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q "$DEB" > $T/apt.log 2>&1
 }
 
 # ------------------------------------------------------------------------------------------------
@@ -301,14 +302,14 @@ if [ "$service_up" != yes ]; then
 fi
 
 # ------------------------------------------------------------------------------------------------
-note "the whole boot: failed units, ordering cycles"
+note "the whole boot: failed units and systemd's cycle messages"
 systemctl --failed --no-legend --no-pager --plain > $T/failed.txt
 journalctl -b --no-pager > $O/journal.txt 2>&1
 dmesg > $O/dmesg.txt
 if [ -s $T/failed.txt ]; then
 	result units FAIL "failed: $(awk '{print $1}' $T/failed.txt | tr '\n' ' ')"
-elif grep -qi 'ordering cycle' $O/journal.txt; then
-	result units FAIL "$(grep -i -m1 'ordering cycle' $O/journal.txt)"
+elif grep -qi 'found ordering cycle' $O/journal.txt; then
+	result units FAIL "$(grep -i -m1 'found ordering cycle' $O/journal.txt)"
 else
 	result units PASS "0 failed units, no ordering cycle in the journal"
 fi

@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# tests/vm/prepare.sh WORKDIR USBIP_SERVER: everything the boot test needs before QEMU starts.
-#   1. the .deb: $FACEKIOSK_VM_DEB if set, else packaging/build-deb.sh into WORKDIR/deb
+# tests/vm/prepare.sh WORKDIR USBIP_SERVER [BUILD_DIR]: everything the boot test needs before QEMU
+# starts.
+#   1. the .deb: $FACEKIOSK_VM_DEB if set; else packaging/build-deb.sh into WORKDIR/deb, with
+#      --prebuilt BUILD_DIR when that build has the daemon and the CLI built (no second compile),
+#      or a full package build when it has not (or FACEKIOSK_VM_FULL_BUILD=1)
 #   2. the guest image (build-image.sh, cached outside the checkout)
 #   3. gpio-sim.ko for the guest kernel (build-gpio-sim.sh, cached)
 #   4. WORKDIR/share, the guest's 9p share: the .deb, guest-run.sh, the USB/IP server, gpio-sim.ko
@@ -11,6 +14,7 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 top=$(cd "$here/../.." && pwd)
 work=$(realpath -m "${1:?usage: prepare.sh WORKDIR USBIP_SERVER}")
 server=${2:?usage: prepare.sh WORKDIR USBIP_SERVER}
+build=${3:-}
 mkdir -p "$work"
 : > "$work/timings.txt"
 timed() { # label command...
@@ -22,7 +26,12 @@ timed() { # label command...
 if [ -n "${FACEKIOSK_VM_DEB:-}" ]; then
 	deb=$FACEKIOSK_VM_DEB
 else
-	timed build-deb "$top/packaging/build-deb.sh" "$work/deb" > "$work/build-deb.log" 2>&1 ||
+	mode=()
+	if [ -n "$build" ] && [ -x "$build/bin/facekioskd" ] && [ -x "$build/bin/facekiosk" ] &&
+		[ "${FACEKIOSK_VM_FULL_BUILD:-0}" != 1 ]; then
+		mode=(--prebuilt "$build")
+	fi
+	timed build-deb "$top/packaging/build-deb.sh" "${mode[@]}" "$work/deb" > "$work/build-deb.log" 2>&1 ||
 		{ tail -30 "$work/build-deb.log" >&2; exit 1; }
 	deb=$(ls "$work"/deb/facekiosk_*.deb | grep -v dbgsym | head -1)
 fi

@@ -5,6 +5,7 @@
  * that tests/vm/guest-run.sh prints on the serial console. One boot serves every check.
  *
  * Environment: FACEKIOSK_VM=0 skips the test; FACEKIOSK_VM_DEB reuses a built .deb;
+ * FACEKIOSK_VM_FULL_BUILD=1 compiles the package from scratch instead of packaging this build tree;
  * FACEKIOSK_VM_CACHE moves the image cache; FACEKIOSK_VM_TIMEOUT_S bounds the boot (default 1200).
  */
 #include <algorithm>
@@ -156,7 +157,7 @@ void runBoot(Boot &b)
 	fs::create_directories(b.work);
 	const fs::path server = buildDir() / "bin" / "facekiosk-usbip-kinect";
 	const std::string prep = "\"" + (sourceDir() / "tests/vm/prepare.sh").string() + "\" \"" + b.work.string() +
-				 "\" \"" + server.string() + "\"";
+				 "\" \"" + server.string() + "\" \"" + buildDir().string() + "\"";
 	if (std::system(prep.c_str()) != 0) {
 		b.prepareError = "tests/vm/prepare.sh failed (logs in " + b.work.string() + ")";
 		return;
