@@ -389,22 +389,35 @@ TEST_F(ModelTest, LossLeavesEmptySlotsAndConsumesSeq)
 	EXPECT_GE(uint64_t(missing) + 20, s.lostPackets[0]);
 }
 
-TEST_F(ModelTest, CorruptGarblesHeaders)
+TEST_F(ModelTest, CorruptGarblesExactlyOneHeaderByte)
 {
+	/* The same stream with and without corrupt=1: every data packet differs in one of the magic, flag or
+	 * seq bytes, and nowhere else. */
+	make();
+	startDepth();
+	std::vector<Packet> clean;
+	for (int i = 0; i < 300; i++)
+		clean.push_back(packet(kDepthEndpoint));
+	tag_ = 0;
 	make("corrupt=1");
 	startDepth();
-	auto pkts = framePackets(kDepthEndpoint, 300);
-	int bad = 0;
-	for (size_t i = 0; i < 50; i++) {
+	int compared = 0;
+	for (int i = 0; i < 300; i++) {
 		Packet p = packet(kDepthEndpoint);
+		ASSERT_EQ(p.len, clean[size_t(i)].len);
 		if (p.len <= 0)
 			continue;
-		auto hdr = parsePacketHeader(p.bytes);
-		bool valid = hdr && hdr->stream() == StreamType::Depth && hdr->kind() == PacketKind::Middle;
-		bad += !valid || p.bytes[5] != uint8_t(i + 1 + (pkts.empty() ? 0 : pkts.back().bytes[5]));
+		std::vector<size_t> diffs;
+		for (size_t b = 0; b < p.bytes.size(); b++) {
+			if (p.bytes[b] != clean[size_t(i)].bytes[b])
+				diffs.push_back(b);
+		}
+		ASSERT_EQ(diffs.size(), 1u) << "packet " << i;
+		EXPECT_TRUE(diffs[0] == 0 || diffs[0] == 1 || diffs[0] == 3 || diffs[0] == 5) << diffs[0];
+		compared++;
 	}
-	EXPECT_EQ(bad, 50);
-	EXPECT_GE(model_->stats().corruptPackets[0], 50u);
+	EXPECT_EQ(compared, 242 + (300 - 266)); /* frame 1 starts at slot 266 */
+	EXPECT_EQ(model_->stats().corruptPackets[0], uint64_t(compared));
 }
 
 TEST_F(ModelTest, GapSkipsSequenceNumbers)
