@@ -15,3 +15,8 @@ target_compile_definitions(facekiosk_emulator_umockdev PRIVATE FACEKIOSK_UMOCKDE
 add_executable(facekiosk-emulator emulator_main.cpp)
 facekiosk_target(facekiosk-emulator)
 target_link_libraries(facekiosk-emulator PRIVATE facekiosk_emulator_umockdev)
+
+# The USB/IP transport (its own engineer's sub-folder), when present; tests/vm adds it otherwise.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/usbip/CMakeLists.txt)
+	add_subdirectory(usbip)
+endif()
