@@ -23,7 +23,10 @@ struct GeneratorOptions {
 	int aoiPropagationSteps = 40; /* Jacobi sweeps of eq. 12: how far an AOI reaches (in rings) */
 	double aoiControlWeight = 10; /* eq. 12: a control neighbour's weight; other neighbours weigh 1 */
 	double aoiScale = 5.0;        /* eq. 13: s = aoiScale / max |control displacement| */
-	bool softConstraints = false;  /* least-squares constraints (normal equations) instead of exact ones */
+	/* Least-squares constraints (normal equations of |M V - L|^2 + c^2 |V_c - T|^2), as the paper.
+	 * Exact constraints reproduce every free vertex's Laplacian coordinates, which leaves process 1
+	 * nothing to rotate: AOI then equals the plain Laplacian (measured in docs/avatars.md). */
+	bool softConstraints = true;
 	double constraintWeight = 100; /* least-squares weight of the control-point constraints (soft only) */
 };
 

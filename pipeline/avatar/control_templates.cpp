@@ -67,10 +67,10 @@ std::vector<ControlTemplate> authoredTemplates()
 	{
 		/* The upper lid travels most of the way to the lower one and slides forward over the eyeball. */
 		ControlTemplate b{"eyeBlink_L", {}};
-		b.moves.push_back({43, {0, 0, 0.012f}, 47, 0.88f});
-		b.moves.push_back({44, {0, 0, 0.012f}, 46, 0.88f});
-		b.moves.push_back({47, {0, 0, 0}, 43, 0.12f});
-		b.moves.push_back({46, {0, 0, 0}, 44, 0.12f});
+		b.moves.push_back({43, {0, 0, 0.036f}, 47, 0.88f});
+		b.moves.push_back({44, {0, 0, 0.036f}, 46, 0.88f});
+		b.moves.push_back({47, {0, 0, 0.008f}, 43, 0.12f});
+		b.moves.push_back({46, {0, 0, 0.008f}, 44, 0.12f});
 		t.push_back(b);
 	}
 	t.push_back(shape("eyeLookDown_L", {{43, 0, -0.012f, 0.002f}, {44, 0, -0.012f, 0.002f}, {46, 0, -0.006f, 0}, {47, 0, -0.006f, 0}}));

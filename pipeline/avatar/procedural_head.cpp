@@ -128,6 +128,7 @@ private:
 	void buildTeeth(bool upper);
 	void buildNeck();
 	uint32_t nearestSkin(double x, double y) const;
+	std::vector<uint32_t> used_; /* landmark vertices already taken */
 	void pickLandmarks();
 	int columnNearestX(int ring, double x) const;
 
@@ -603,7 +604,7 @@ uint32_t HeadBuilder::nearestSkin(double x, double y) const
 		for (int c = 0; c < columns_; ++c) {
 			uint32_t v = grid(r, c);
 			const V3 &p = pos_[v];
-			if (p[2] < 0.02)
+			if (p[2] < 0.02 || std::find(used_.begin(), used_.end(), v) != used_.end())
 				continue;
 			double d = (p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y);
 			if (d < bestD) {
@@ -618,27 +619,6 @@ void HeadBuilder::pickLandmarks()
 {
 	auto &lm = head_.landmarks;
 	const double sc = s_.headScale;
-	/* Jaw contour 0..16, the subject's right (x < 0) to left, through the chin (8). */
-	for (int i = 0; i <= 16; ++i) {
-		double g = kPi * i / 16;
-		double w = 0.070 * sc * s_.widthScale * (1.0 + (s_.jawWidth - 1.0) * std::sin(g));
-		lm[i] = nearestSkin(-w * std::cos(g) * (1 - 0.12 * std::sin(g)), -0.005 * sc - 0.100 * sc * std::sin(g));
-	}
-	/* Brows 17..21 (right, outer to inner), 22..26 (left, inner to outer). */
-	for (int i = 0; i < 5; ++i) {
-		double t = 1.0 - i / 4.0;
-		double x = (0.013 + 0.046 * t * 0.95) * s_.eyeSpacing;
-		double y = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
-		lm[17 + i] = nearestSkin(-x, y);
-		lm[26 - i] = nearestSkin(x, y);
-	}
-	const double ns = s_.noseScale;
-	const double bridge[4] = {0.002, -0.009, -0.020, -0.031};
-	for (int i = 0; i < 4; ++i)
-		lm[27 + i] = nearestSkin(0, bridge[i] * (i ? ns : 1.0));
-	const double nx[5] = {-0.0125, -0.0065, 0, 0.0065, 0.0125}, nyv[5] = {-0.041, -0.044, -0.046, -0.044, -0.041};
-	for (int i = 0; i < 5; ++i)
-		lm[31 + i] = nearestSkin(nx[i] * ns, nyv[i]);
 	/* Eyes: corners and lid points on the slits. */
 	auto upperAt = [this](const Slit &sl, double f) { return grid(sl.row, sl.c0 + static_cast<int>(std::lround(f * (sl.c1 - sl.c0)))); };
 	auto lowerAt = [](const Slit &sl, double f) {
@@ -659,17 +639,6 @@ void HeadBuilder::pickLandmarks()
 	lm[45] = grid(el.row, el.c1);
 	lm[46] = lowerAt(el, 2.0 / 3);
 	lm[47] = lowerAt(el, 1.0 / 3);
-	/* Mouth: outer lip borders 48..59, inner lip on the slit 60..67. */
-	const double mw = mouthHalfW_, ym = mouthY_, ls = s_.lipScale;
-	auto yU = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym + 0.0075 * ls * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1); };
-	auto yL = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym - 0.0095 * ls * std::pow(q, 0.75); };
-	lm[48] = nearestSkin(-mw - 0.0015, ym);
-	lm[54] = nearestSkin(mw + 0.0015, ym);
-	const double ux[5] = {-0.62, -0.25, 0, 0.25, 0.62};
-	for (int i = 0; i < 5; ++i) {
-		lm[49 + i] = nearestSkin(ux[i] * mw, yU(ux[i] * mw) - 0.0008);
-		lm[59 - i] = nearestSkin(ux[i] * mw, yL(ux[i] * mw) + 0.0008);
-	}
 	const Slit &m = mouth_;
 	lm[60] = grid(m.row, m.c0);
 	lm[61] = upperAt(m, 0.25);
@@ -679,6 +648,46 @@ void HeadBuilder::pickLandmarks()
 	lm[65] = lowerAt(m, 0.75);
 	lm[66] = lowerAt(m, 0.5);
 	lm[67] = lowerAt(m, 0.25);
+	for (int i = 36; i < 48; ++i)
+		used_.push_back(lm[i]);
+	for (int i = 60; i < 68; ++i)
+		used_.push_back(lm[i]);
+	auto take = [this](uint32_t v) {
+		used_.push_back(v);
+		return v;
+	};
+	/* Jaw contour 0..16, the subject's right (x < 0) to left, through the chin (8). */
+	for (int i = 0; i <= 16; ++i) {
+		double g = kPi * i / 16;
+		double w = 0.070 * sc * s_.widthScale * (1.0 + (s_.jawWidth - 1.0) * std::sin(g));
+		lm[i] = take(nearestSkin(-w * std::cos(g) * (1 - 0.12 * std::sin(g)), -0.005 * sc - 0.100 * sc * std::sin(g)));
+	}
+	/* Brows 17..21 (right, outer to inner), 22..26 (left, inner to outer). */
+	for (int i = 0; i < 5; ++i) {
+		double t = 1.0 - i / 4.0;
+		double x = (0.013 + 0.046 * t * 0.95) * s_.eyeSpacing;
+		double y = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
+		lm[17 + i] = take(nearestSkin(-x, y));
+		lm[26 - i] = take(nearestSkin(x, y));
+	}
+	const double ns = s_.noseScale;
+	const double bridge[4] = {0.002, -0.009, -0.020, -0.031};
+	for (int i = 0; i < 4; ++i)
+		lm[27 + i] = take(nearestSkin(0, bridge[i] * (i ? ns : 1.0)));
+	const double nx[5] = {-0.0125, -0.0065, 0, 0.0065, 0.0125}, nyv[5] = {-0.041, -0.044, -0.046, -0.044, -0.041};
+	for (int i = 0; i < 5; ++i)
+		lm[31 + i] = take(nearestSkin(nx[i] * ns, nyv[i]));
+	/* Mouth: outer lip borders 48..59, inner lip on the slit 60..67. */
+	const double mw = mouthHalfW_, ym = mouthY_, ls = s_.lipScale;
+	auto yU = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym + 0.0075 * ls * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1); };
+	auto yL = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym - 0.0095 * ls * std::pow(q, 0.75); };
+	lm[48] = take(nearestSkin(-mw - 0.0015, ym));
+	lm[54] = take(nearestSkin(mw + 0.0015, ym));
+	const double ux[5] = {-0.62, -0.25, 0, 0.25, 0.62};
+	for (int i = 0; i < 5; ++i) {
+		lm[49 + i] = take(nearestSkin(ux[i] * mw, yU(ux[i] * mw) - 0.0008));
+		lm[59 - i] = take(nearestSkin(ux[i] * mw, yL(ux[i] * mw) + 0.0008));
+	}
 }
 
 ProceduralHead HeadBuilder::build()
@@ -751,8 +760,8 @@ HeadStyle stylisedHeadStyle()
 {
 	HeadStyle s;
 	s.name = "pip";
-	s.rows = 120;
-	s.columns = 128;
+	s.rows = 100;
+	s.columns = 112;
 	s.widthScale = 1.08f;
 	s.jawWidth = 0.86f;
 	s.eyeScale = 1.35f;

@@ -1,0 +1,86 @@
+/* Benchmarks: blendshape generation, mixing, and the default avatar's render (docs/avatars.md "Performance"). */
+#include <benchmark/benchmark.h>
+
+#include "pipeline/avatar/avatar_builder.h"
+#include "pipeline/avatar/avatar_renderer.h"
+#include "pipeline/avatar/default_avatars.h"
+
+using namespace facekiosk::pipeline;
+
+namespace {
+
+const Avatar &ada()
+{
+	static const Avatar kAda = *buildDefaultAvatar("ada");
+	return kAda;
+}
+
+/* 67 blendshapes (the paper's count: the 53 templates, then the first 14 again) on a head of about 10k vertices,
+ * including the one factorisation. */
+void BM_Generate67(benchmark::State &state)
+{
+	HeadStyle s = humanHeadStyle();
+	s.rows = 84;
+	s.columns = 88;
+	ProceduralHead h = makeProceduralHead(s);
+	std::array<std::array<float, 3>, 68> lm;
+	for (size_t i = 0; i < 68; ++i)
+		lm[i] = h.mesh.positions[h.landmarks[i]];
+	const auto &templates = defaultControlTemplates();
+	std::vector<std::array<float, 3>> deltas;
+	for (auto _ : state) {
+		std::string error;
+		auto g = BlendshapeGenerator::create(h.mesh, h.landmarks, GeneratorOptions{}, &error);
+		for (size_t k = 0; k < 67; ++k) {
+			auto d = controlDisplacements(templates[k % templates.size()], lm);
+			if (g->generate(d, deltas) < 0)
+				state.SkipWithError("generate failed");
+		}
+		benchmark::DoNotOptimize(deltas.data());
+	}
+	state.counters["vertices"] = static_cast<double>(h.mesh.positions.size());
+}
+BENCHMARK(BM_Generate67)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+BlendshapeWeights someWeights(int frame)
+{
+	BlendshapeWeights w{};
+	for (size_t i = 0; i < w.size(); ++i)
+		w[i] = 0.5f + 0.4f * static_cast<float>((i * 7 + frame) % 10) / 10.0f;
+	return w;
+}
+
+/* Mixing every channel (all 53 non-zero) of the default avatar. */
+void BM_MixAllChannels(benchmark::State &state)
+{
+	auto r = AvatarRenderer::create(ada(), 64, 64);
+	int f = 0;
+	for (auto _ : state) {
+		r->setWeights(someWeights(f++));
+		r->mix();
+		benchmark::DoNotOptimize(r->positions().data());
+	}
+	state.counters["vertices"] = static_cast<double>(ada().mesh.positions.size());
+}
+BENCHMARK(BM_MixAllChannels)->Unit(benchmark::kMicrosecond);
+
+/* One frame: new weights and pose, mix, upload, draw, read back RGBA. */
+void BM_RenderFrame(benchmark::State &state)
+{
+	const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+	auto r = AvatarRenderer::create(ada(), w, h);
+	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
+	int f = 0;
+	for (auto _ : state) {
+		r->setWeights(someWeights(f));
+		r->setHeadPose(0.01f * (f % 20), 0, 0, {0, 0, 0});
+		++f;
+		if (r->render(rgba) < 0)
+			state.SkipWithError("render failed");
+	}
+}
+BENCHMARK(BM_RenderFrame)->Args({1280, 720})->Args({640, 480})->Unit(benchmark::kMillisecond);
+
+} /* namespace */
+
+BENCHMARK_MAIN();

@@ -1,0 +1,144 @@
+/* The default avatars rendered: dlib finds the human head, expressions change the right regions,
+ * mirror flips, and a frame allocates nothing. Label render. */
+#include <cmath>
+
+#include <dlib/image_processing/frontal_face_detector.h>
+#include <gtest/gtest.h>
+
+#include "pipeline/avatar/avatar_renderer.h"
+#include "pipeline/avatar/default_avatars.h"
+#include "tests/support/alloc_counter.h"
+
+namespace facekiosk::pipeline {
+namespace {
+
+constexpr int kW = 640, kH = 480;
+
+const Avatar &ada()
+{
+	static const Avatar kAda = *buildDefaultAvatar("ada");
+	return kAda;
+}
+
+std::array<float, 2> project(AvatarRenderer &r, uint32_t landmark)
+{
+	const auto &m = r.modelToCamera();
+	const auto &p = r.positions()[r.landmarks()[landmark]];
+	float x = m[0] * p[0] + m[4] * p[1] + m[8] * p[2] + m[12];
+	float y = m[1] * p[0] + m[5] * p[1] + m[9] * p[2] + m[13];
+	float z = m[2] * p[0] + m[6] * p[1] + m[10] * p[2] + m[14];
+	const CameraIntrinsics &c = r.params().camera;
+	return {c.cxPx + c.fxPx * x / -z, c.cyPx - c.fyPx * y / -z};
+}
+
+double meanLuma(const std::vector<uint8_t> &rgba, std::array<float, 2> centre, int half)
+{
+	double s = 0;
+	int n = 0;
+	for (int y = static_cast<int>(centre[1]) - half; y <= static_cast<int>(centre[1]) + half; ++y)
+		for (int x = static_cast<int>(centre[0]) - half; x <= static_cast<int>(centre[0]) + half; ++x) {
+			const uint8_t *p = &rgba[(y * kW + x) * 4];
+			s += 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+			++n;
+		}
+	return s / n;
+}
+
+TEST(AvatarRender, DlibFindsTheHumanHead)
+{
+	auto r = AvatarRenderer::create(ada(), kW, kH);
+	ASSERT_NE(r, nullptr);
+	/* The synthetic visitor's framing: the head smaller in the frame, as in front of a Kinect. */
+	r->params().camera.fxPx = r->params().camera.fyPx = 525.0f;
+	r->setHeadPose(0, 0, 0, {0, 0, 0.0f});
+	std::vector<uint8_t> rgba(kW * kH * 4);
+	ASSERT_EQ(r->render(rgba), 0);
+	dlib::array2d<dlib::rgb_pixel> img(kH, kW);
+	for (int y = 0; y < kH; ++y)
+		for (int x = 0; x < kW; ++x) {
+			const uint8_t *p = &rgba[(y * kW + x) * 4];
+			img[y][x] = dlib::rgb_pixel(p[0], p[1], p[2]);
+		}
+	dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+	std::vector<dlib::rectangle> faces = detector(img);
+	ASSERT_EQ(faces.size(), 1u) << "dlib's HOG detector must find the procedural head";
+	auto nose = project(*r, 30);
+	EXPECT_TRUE(faces[0].contains(dlib::point(static_cast<long>(nose[0]), static_cast<long>(nose[1]))));
+	auto le = project(*r, 36), re = project(*r, 45);
+	EXPECT_GT(faces[0].width(), 1.2 * (re[0] - le[0])) << "the box spans the face";
+}
+
+TEST(AvatarRender, ExpressionsChangeTheirRegions)
+{
+	auto r = AvatarRenderer::create(ada(), kW, kH);
+	ASSERT_NE(r, nullptr);
+	std::vector<uint8_t> neutral(kW * kH * 4), shaped(kW * kH * 4);
+	ASSERT_EQ(r->render(neutral), 0);
+	auto mouth = project(*r, 62);
+	mouth[1] += 0.5f * (project(*r, 66)[1] - mouth[1]);
+	auto forehead = project(*r, 27);
+	forehead[1] -= 60;
+
+	BlendshapeWeights w{};
+	w[*blendshapeIndex("jawOpen")] = 1.0f;
+	r->setWeights(w);
+	ASSERT_EQ(r->render(shaped), 0);
+	auto mouthOpen = project(*r, 62);
+	mouthOpen[1] += 0.5f * (project(*r, 66)[1] - mouthOpen[1]);
+	/* The open mouth shows its dark interior; the forehead does not change. */
+	EXPECT_LT(meanLuma(shaped, mouthOpen, 4), meanLuma(neutral, mouth, 4) - 40);
+	EXPECT_NEAR(meanLuma(shaped, forehead, 10), meanLuma(neutral, forehead, 10), 2.0);
+
+	/* A blink covers the iris and pupil with the lid: the eye centre brightens to skin. */
+	w = {};
+	r->setWeights(w);
+	ASSERT_EQ(r->render(neutral), 0);
+	auto eye = project(*r, 37);
+	eye[1] = 0.5f * (project(*r, 37)[1] + project(*r, 41)[1]);
+	eye[0] = 0.5f * (project(*r, 37)[0] + project(*r, 38)[0]);
+	w[*blendshapeIndex("eyeBlink_L")] = 1.0f;
+	w[*blendshapeIndex("eyeBlink_R")] = 1.0f;
+	r->setWeights(w);
+	ASSERT_EQ(r->render(shaped), 0);
+	EXPECT_GT(meanLuma(shaped, eye, 2), meanLuma(neutral, eye, 2) + 30);
+
+	/* A smile lifts the mouth corners. */
+	w = {};
+	w[*blendshapeIndex("mouthSmile_L")] = 1.0f;
+	w[*blendshapeIndex("mouthSmile_R")] = 1.0f;
+	float cornerBefore = project(*r, 54)[1];
+	r->setWeights(w);
+	r->mix();
+	EXPECT_LT(project(*r, 54)[1], cornerBefore - 3.0f) << "image y decreases upwards";
+}
+
+TEST(AvatarRender, MirrorFlipsAndFramesDoNotAllocate)
+{
+	auto r = AvatarRenderer::create(ada(), kW, kH);
+	ASSERT_NE(r, nullptr);
+	std::vector<uint8_t> a(kW * kH * 4), b(kW * kH * 4);
+	r->setHeadPose(0.3f, 0.1f, 0.05f, {0.01f, 0, 0});
+	ASSERT_EQ(r->render(a), 0);
+	r->setMirror(true);
+	ASSERT_EQ(r->render(b), 0);
+	double diff = 0;
+	for (int y = 0; y < kH; ++y)
+		for (int x = 0; x < kW; ++x)
+			for (int k = 0; k < 3; ++k)
+				diff += std::abs(a[(y * kW + x) * 4 + k] - b[(y * kW + (kW - 1 - x)) * 4 + k]);
+	EXPECT_LT(diff / (kW * kH * 3), 1.5);
+
+	BlendshapeWeights w{};
+	test::AllocCounter counter;
+	for (int f = 0; f < 5; ++f) {
+		w[*blendshapeIndex("jawOpen")] = 0.2f * f;
+		w[*blendshapeIndex("mouthSmile_L")] = 0.1f * f;
+		r->setWeights(w);
+		r->setHeadPose(0.05f * f, 0, 0, {0, 0, 0});
+		ASSERT_EQ(r->render(a), 0);
+	}
+	EXPECT_EQ(counter.count(), 0u);
+}
+
+} /* namespace */
+} /* namespace facekiosk::pipeline */
