@@ -12,7 +12,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr unsigned kControlTimeoutMs = 500; /* per transfer; the kernel driver uses 500 ms too */
 constexpr int kEventTimeoutMs = 50;
 constexpr auto kReplyPollInterval = std::chrono::microseconds(100);
 
@@ -172,7 +171,7 @@ int KinectDevice::sendCommandLocked(Opcode cmd, std::span<const uint16_t> words,
 	if (n < 0)
 		return n;
 	int ret = transport_->control(UsbFunction::Camera, kCamRequestTypeOut, kCamRequest, 0, 0,
-				      std::span<uint8_t>(out, size_t(n)), kControlTimeoutMs);
+				      std::span<uint8_t>(out, size_t(n)), options_.controlTimeoutMs);
 	if (ret >= 0 && ret != n)
 		ret = -EIO;
 	if (ret < 0) {
@@ -186,7 +185,7 @@ int KinectDevice::sendCommandLocked(Opcode cmd, std::span<const uint16_t> words,
 	const auto deadline = Clock::now() + std::chrono::milliseconds(options_.commandTimeoutMs);
 	for (;;) {
 		ret = transport_->control(UsbFunction::Camera, kCamRequestTypeIn, kCamRequest, 0, 0, in,
-					  kControlTimeoutMs);
+					  options_.controlTimeoutMs);
 		if (ret < 0) {
 			if (logErrors && ret != -ENODEV)
 				log().error("camera command {:#06x} tag {}: reply poll failed: {}", uint16_t(cmd), tag_,

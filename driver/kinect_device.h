@@ -22,6 +22,7 @@ struct KinectOptions {
 	DepthFormat depthFormat = DepthFormat::Packed11;
 	int reopenIntervalMs = 100;     /* retry period while unplugged */
 	unsigned commandTimeoutMs = 1000; /* one camera command, reply polling included */
+	unsigned controlTimeoutMs = 500;  /* one control transfer (the kernel driver uses 500 ms too) */
 };
 
 /** \brief A snapshot of one stream's counters (assembly + transfer ring). */

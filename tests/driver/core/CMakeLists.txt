@@ -22,3 +22,23 @@ if(TARGET facekiosk_emulator_umockdev)
 		ENV "ASAN_OPTIONS=verify_asan_link_order=0"
 		LABELS replay TIMEOUT 240)
 endif()
+
+# `facekiosk probe` (the real binary) under facekiosk-emulator, as the README's demo runs it. The JSON
+# keys are sorted, so one regular expression checks completion and the counters together.
+if(TARGET facekiosk AND TARGET facekiosk-emulator)
+	set(probe $<TARGET_FILE:facekiosk> probe --json --timeout 60)
+	add_test(NAME probe-emulator-clean COMMAND facekiosk-emulator -- ${probe} --frames 30)
+	set_tests_properties(probe-emulator-clean PROPERTIES
+		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":0,.*\"frames_depth\":30,\"frames_rgb\":30,\"lost_packets\":0,")
+	add_test(NAME probe-emulator-loss COMMAND facekiosk-emulator --faults loss=0.01 -- ${probe} --frames 3)
+	set_tests_properties(probe-emulator-loss PROPERTIES
+		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":[1-9]")
+	add_test(NAME probe-emulator-unplug COMMAND facekiosk-emulator --pace --faults unplug=20,replug=300 -- ${probe} --frames 40)
+	set_tests_properties(probe-emulator-unplug PROPERTIES
+		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"replug_events\":1,.*\"unplug_events\":1")
+	# Without the emulator (this host has no Kinect): one clear message, exit status 1.
+	add_test(NAME probe-no-kinect COMMAND ${probe} --frames 1)
+	set_tests_properties(probe-no-kinect PROPERTIES PASS_REGULAR_EXPRESSION "\"error\":\"no Kinect found")
+	set_tests_properties(probe-emulator-clean probe-emulator-loss probe-emulator-unplug probe-no-kinect PROPERTIES
+		LABELS replay TIMEOUT 120 ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
+endif()

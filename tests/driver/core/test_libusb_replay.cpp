@@ -44,7 +44,12 @@ struct LibusbRun {
 						       emu::UmockdevOptions{pace});
 		if (!emulator)
 			return;
-		device = KinectDevice::create(createLibusbTransport(), &sink);
+		/* umockdev serves control transfers slowly while iso URBs stream (tens of ms each, more under
+		 * ASan): generous timeouts, so that the tests check the driver, not the harness's speed. */
+		KinectOptions ko;
+		ko.commandTimeoutMs = 10000;
+		ko.controlTimeoutMs = 5000;
+		device = KinectDevice::create(createLibusbTransport(), &sink, ko);
 	}
 
 	emu::DeviceStats modelStats()
