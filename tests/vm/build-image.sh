@@ -67,6 +67,9 @@ in_root apt-get install -y -q --no-install-recommends "linux-image-$kver" >&2
 step "runtime dependencies of $(basename "$deb"): $depends"
 in_root apt-get satisfy -y -q --no-install-recommends "$depends" >&2
 in_root apt-get clean
+# Without package lists apt in the guest knows only what is installed: `apt-get install ./deb` then
+# resolves against the dpkg status alone, which is much quicker under TCG (and there is no network).
+rm -rf "$root"/var/lib/apt/lists/*
 rm -f "$root/usr/sbin/policy-rc.d"
 
 step "configuration"
