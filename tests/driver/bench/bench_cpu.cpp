@@ -8,6 +8,7 @@
  */
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -43,7 +44,7 @@ ClientResult finish(FILE *f)
 void BM_DriverCpuVsLibfreenect(benchmark::State &state)
 {
 	const int frames = int(state.range(0));
-	double ours = 0, theirs = 0;
+	double ours = 0, theirs = 0, oursPerPair = 0, theirsPerPair = 0;
 	int n = 0;
 	for (auto _ : state) {
 		FILE *a = startClient(DRIVER_CLIENT, frames);
@@ -56,11 +57,17 @@ void BM_DriverCpuVsLibfreenect(benchmark::State &state)
 		state.SetIterationTime(ra.wallS);
 		ours += ra.cpuS / ra.wallS;
 		theirs += rb.cpuS / rb.wallS;
+		/* Per frame pair too: under load the emulator may not hold 30 fps for both clients equally. */
+		oursPerPair += 1000 * ra.cpuS / std::min(ra.depth, ra.rgb);
+		theirsPerPair += 1000 * rb.cpuS / std::min(rb.depth, rb.rgb);
 		n++;
 	}
 	state.counters["ours_cpu_s_per_s"] = ours / n;
 	state.counters["freenect_cpu_s_per_s"] = theirs / n;
 	state.counters["ratio"] = theirs > 0 ? ours / theirs : 0;
+	state.counters["ours_cpu_ms_per_pair"] = oursPerPair / n;
+	state.counters["freenect_cpu_ms_per_pair"] = theirsPerPair / n;
+	state.counters["ratio_per_pair"] = theirsPerPair > 0 ? oursPerPair / theirsPerPair : 0;
 }
 BENCHMARK(BM_DriverCpuVsLibfreenect)->Arg(150)->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
 
