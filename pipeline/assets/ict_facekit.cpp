@@ -149,8 +149,31 @@ void paintFace(IctFaceKit &kit)
 			}
 		}
 	}
+	/*
+	 * ICT's sclera mesh carries the cornea, which covers the iris mesh and is transparent in ICT's shaders
+	 * but opaque here: paint the iris and pupil on its front.
+	 */
+	for (std::size_t s : {std::size_t{7}, std::size_t{9}}) {
+		const IctSubMesh &sclera = kIctSubMeshes[s], &iris = kIctSubMeshes[s + 1];
+		std::array<double, 3> c{};
+		for (uint32_t v = iris.firstVertex; v < iris.firstVertex + iris.vertexCount; ++v)
+			for (int k = 0; k < 3; ++k)
+				c[k] += mesh.positions[v][k] / iris.vertexCount;
+		for (uint32_t v = sclera.firstVertex; v < sclera.firstVertex + sclera.vertexCount; ++v) {
+			const auto &p = mesh.positions[v];
+			const double r = std::hypot(p[0] - c[0], p[1] - c[1]);
+			if (p[2] < c[2] || r > 0.0058)
+				continue;
+			painted[v] = r < 0.0022 ? Material::Pupil : Material::Iris;
+		}
+	}
+	/* The tongue and gums darker than ICT's pink: an open mouth must read as dark (FACE_DATA.md §4). */
+	for (uint32_t v = kIctSubMeshes[5].firstVertex; v < kIctSubMeshes[5].firstVertex + kIctSubMeshes[5].vertexCount; ++v)
+		mesh.colors[v] = {0.20f, 0.05f, 0.05f};
 	for (uint32_t v = 0; v < mesh.positions.size(); ++v) {
-		if (painted[v] == Material::Lips)
+		if (painted[v] == Material::Iris || painted[v] == Material::Pupil)
+			mesh.colors[v] = kMaterialLooks[static_cast<std::size_t>(painted[v])].baseRgb;
+		else if (painted[v] == Material::Lips)
 			mesh.colors[v] = lips;
 		else if (painted[v] == Material::Brow)
 			mesh.colors[v] = brow;
