@@ -151,6 +151,9 @@ struct DeviceModel::Impl {
 	std::vector<uint16_t> depthValues = std::vector<uint16_t>(kFramePixels);
 	std::vector<uint8_t> rgb = std::vector<uint8_t>(kFramePixels * 3);
 
+	bool idleGate = false;
+	bool idleSinceReply = true;
+
 	bool connected = true;
 	bool unplugDone = false, stallDone = false;
 	Clock::time_point unpluggedAt{};
@@ -334,7 +337,8 @@ struct DeviceModel::Impl {
 		if (s.packet >= s.geometry.packetsPerFrame) {
 			if (mf < s.nextFrameAt || s.exhausted)
 				return 0;
-			if (s.framesStarted == 0 && (replyBytes > 0 || options.now() < s.dataFrom)) {
+			if (s.framesStarted == 0 &&
+			    (replyBytes > 0 || (idleGate && !idleSinceReply) || options.now() < s.dataFrom)) {
 				s.nextFrameAt = mf + 1; /* the 30 fps grid starts with the first frame */
 				return 0;
 			}
@@ -525,8 +529,10 @@ int DeviceModel::control(Function function, const SetupPacket &setup, std::span<
 			/* No reply queued: a zero-length data stage, never a STALL (libfreenect would fail). */
 			size_t n = std::min(d.replyBytes, stage.size());
 			std::memcpy(stage.data(), d.reply.data(), n);
-			if (d.replyBytes)
+			if (d.replyBytes) {
 				d.settle();
+				d.idleSinceReply = false;
+			}
 			d.replyBytes = 0;
 			ret = int(n);
 		}
@@ -566,6 +572,16 @@ int DeviceModel::isoPacket(uint8_t endpoint, std::span<uint8_t> out)
 	if (endpoint == kVideoEndpoint)
 		return d.isoPacket(d.streams[1], out);
 	return -EINVAL;
+}
+
+void DeviceModel::setHostIdleGate(bool enabled)
+{
+	impl_->idleGate = enabled;
+}
+
+void DeviceModel::hostIdle()
+{
+	impl_->idleSinceReply = true;
 }
 
 bool DeviceModel::connected() const

@@ -167,6 +167,16 @@ public:
 	 */
 	int isoPacket(uint8_t endpoint, std::span<uint8_t> out);
 
+	/**
+	 * \brief Transports that can tell when the host's event loop returned to its caller (umockdev: a
+	 * reap answered EAGAIN) enable this gate and report it with hostIdle(): a stream's first frame then
+	 * also waits for the host to have gone idle after the last camera reply, so a client that marks a
+	 * stream running right after its last start command (libfreenect) sees the first frame whatever
+	 * the scheduling delays.
+	 */
+	void setHostIdleGate(bool enabled);
+	void hostIdle();
+
 	/** \brief False between an injected unplug and the replug. */
 	bool connected() const;
 	/** \brief When an unplugged device is due back, if a replug is scheduled. */

@@ -138,6 +138,12 @@ struct UmockdevKinect::Impl {
 	void submit(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool reap(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool due(const usbdevfs_urb *u);
+	/* An EAGAIN ends libusb's reap loop: the host's event handling returns to its caller. */
+	void hostIdle(Node &node)
+	{
+		if (node.function == Function::Camera && node.present)
+			model->hostIdle();
+	}
 	bool park(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	void unpark(Node &node);
 	void complete(Node &node, Urb &urb);
@@ -429,8 +435,10 @@ void UmockdevKinect::Impl::unpark(Node &node)
 	auto *client = UMOCKDEV_IOCTL_CLIENT(g_object_ref(node.parkedClient));
 	auto *arg = UMOCKDEV_IOCTL_DATA(g_object_ref(node.parkedArg));
 	clearParked(node);
-	if (!reap(node, client, arg))
+	if (!reap(node, client, arg)) {
+		hostIdle(node);
 		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
+	}
 	g_object_unref(arg);
 	g_object_unref(client);
 }
@@ -476,6 +484,7 @@ gboolean UmockdevKinect::Impl::handleIoctl(Node &node, UMockdevIoctlClient *clie
 		 */
 		if (node.reapBurst >= kMaxReapBurst) {
 			node.reapBurst = 0;
+			hostIdle(node);
 			umockdev_ioctl_client_complete(client, -1, EAGAIN);
 			return TRUE;
 		}
@@ -486,6 +495,7 @@ gboolean UmockdevKinect::Impl::handleIoctl(Node &node, UMockdevIoctlClient *clie
 		node.reapBurst = 0;
 		if (node.present && park(node, client, arg))
 			return TRUE;
+		hostIdle(node);
 		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
 		return TRUE;
 	}
@@ -567,6 +577,7 @@ std::unique_ptr<UmockdevKinect> UmockdevKinect::create(DeviceModel &model, Umock
 	Impl &d = *kinect->impl_;
 	d.model = &model;
 	d.options = options;
+	model.setHostIdleGate(true);
 	d.context = context;
 	/* umockdev attaches the ioctl sockets to the thread-default context. */
 	g_main_context_push_thread_default(context);
