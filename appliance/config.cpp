@@ -1,5 +1,6 @@
 #include "appliance/config.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -246,6 +247,47 @@ const char *tomlTypeName(const toml::node &node)
 	}
 }
 
+/*
+ * TOML allows non-ASCII bytes only inside strings and comments. toml++ 3.3.0 (Debian 12) reaches
+ * TOML_UNREACHABLE on some non-ASCII characters elsewhere (found by tests/appliance/fuzz), so they are
+ * rejected here first. \return the 1-based line of the first offending byte, 0 when there is none
+ */
+uint32_t nonAsciiOutsideStrings(std::string_view t)
+{
+	uint32_t line = 1;
+	for (size_t i = 0; i < t.size(); ++i) {
+		char c = t[i];
+		if (c == '\n') {
+			line++;
+		} else if (c == '#') {
+			while (i + 1 < t.size() && t[i + 1] != '\n')
+				i++;
+		} else if (c == '"' || c == '\'') {
+			bool multi = t.substr(i, 3) == std::string(3, c);
+			size_t j = i + (multi ? 3 : 1);
+			for (; j < t.size(); ++j) {
+				if (c == '"' && t[j] == '\\') {
+					j++;
+					if (j < t.size() && t[j] == '\n')
+						line++;
+					continue;
+				}
+				if (t[j] == '\n') {
+					line++;
+					if (!multi)
+						break; /* unterminated: toml++ reports it */
+				}
+				if (multi ? t.substr(j, 3) == std::string(3, c) : t[j] == c)
+					break;
+			}
+			i = multi ? std::min(j + 2, t.size()) : j;
+		} else if (static_cast<unsigned char>(c) >= 0x80) {
+			return line;
+		}
+	}
+	return 0;
+}
+
 int fail(std::string *error, std::string msg, int ret = -EINVAL)
 {
 	if (error)
@@ -298,6 +340,8 @@ std::optional<std::string> configValueText(const Config &config, std::string_vie
 
 int parseConfig(std::string_view text, std::string_view sourceName, Config *config, std::string *error)
 {
+	if (uint32_t line = nonAsciiOutsideStrings(text))
+		return fail(error, where(sourceName, line) + "syntax error: a non-ASCII character outside a string or comment");
 	toml::parse_result result = toml::parse(text, sourceName);
 	if (!result) {
 		const toml::parse_error &e = result.error();
@@ -386,13 +430,14 @@ int applyOverride(std::string_view assignment, Config *config, std::string *erro
 	return 0;
 }
 
-int validateConfig(const Config &config, std::string *error)
+int validateConfig(const Config &config, std::string *error, std::span<const std::string> embeddedAvatars)
 {
 	namespace fs = std::filesystem;
 	bool initialListed = false;
 	for (const std::string &name : config.avatar.names) {
 		initialListed |= name == config.avatar.initial;
-		if (name == "builtin")
+		if (name == "builtin" ||
+		    std::find(embeddedAvatars.begin(), embeddedAvatars.end(), name) != embeddedAvatars.end())
 			continue;
 		std::error_code ec;
 		fs::path p = fs::path(config.avatar.directory) / name;
@@ -413,7 +458,7 @@ int validateConfig(const Config &config, std::string *error)
 }
 
 int loadConfig(const std::string &path, bool explicitPath, std::span<const std::string> overrides, Config *config,
-	       std::string *error)
+	       std::string *error, std::span<const std::string> embeddedAvatars)
 {
 	Config cfg;
 	std::ifstream in(path, std::ios::binary);
@@ -434,7 +479,7 @@ int loadConfig(const std::string &path, bool explicitPath, std::span<const std::
 		if (ret < 0)
 			return ret;
 	}
-	int ret = validateConfig(cfg, error);
+	int ret = validateConfig(cfg, error, embeddedAvatars);
 	if (ret < 0)
 		return ret;
 	*config = std::move(cfg);

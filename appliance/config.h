@@ -105,10 +105,12 @@ std::optional<std::string> configValueText(const Config &config, std::string_vie
 [[nodiscard]] int applyOverride(std::string_view assignment, Config *config, std::string *error);
 
 /**
- * \brief Cross-key checks that need the file system: the avatars exist (unless "builtin"),
- * recording has a path, the file display has a path. \return 0 or -EINVAL / -ENOENT with one line in `error`
+ * \brief Cross-key checks that need the file system: the avatars exist (unless "builtin" or one of
+ * `embeddedAvatars`, the default avatars built into the program), recording has a path, the file display
+ * has a path. \return 0 or -EINVAL / -ENOENT with one line in `error`
  */
-[[nodiscard]] int validateConfig(const Config &config, std::string *error);
+[[nodiscard]] int validateConfig(const Config &config, std::string *error,
+				 std::span<const std::string> embeddedAvatars = {});
 
 inline constexpr std::string_view kDefaultConfigPath = "/etc/facekiosk/facekiosk.toml";
 
@@ -118,6 +120,6 @@ inline constexpr std::string_view kDefaultConfigPath = "/etc/facekiosk/facekiosk
  * (built-in defaults, as documented). \return 0 or -errno with one line in `error`
  */
 [[nodiscard]] int loadConfig(const std::string &path, bool explicitPath, std::span<const std::string> overrides,
-			     Config *config, std::string *error);
+			     Config *config, std::string *error, std::span<const std::string> embeddedAvatars = {});
 
 } /* namespace facekiosk::appliance */

@@ -72,6 +72,18 @@ TEST(Config, SyntaxErrorHasLine)
 	EXPECT_EQ(e.rfind("k.toml:2: syntax error: ", 0), 0u) << e;
 }
 
+TEST(Config, NonAsciiOnlyInStringsAndComments)
+{
+	/* Found by the fuzzer: toml++ 3.3.0 reaches TOML_UNREACHABLE on this one. */
+	EXPECT_EQ(parseError("[display]\ndispla\xd2\x92ps = 25\n"),
+		  "k.toml:2: syntax error: a non-ASCII character outside a string or comment");
+	Config c;
+	std::string error;
+	EXPECT_EQ(parseConfig("# caf\xc3\xa9\n[display]\nfile_path = \"/tmp/caf\xc3\xa9.avi\" # \xc3\xa9\n", "k.toml", &c, &error), 0)
+		<< error;
+	EXPECT_EQ(c.display.filePath, "/tmp/caf\xc3\xa9.avi");
+}
+
 TEST(Config, FailedParseLeavesConfigUntouched)
 {
 	Config c;
