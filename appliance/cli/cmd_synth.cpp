@@ -34,10 +34,7 @@ std::unique_ptr<pl::IctFaceKit> loadHead(pl::HeadSource source, const std::files
 		}
 		return pl::loadIctFaceKit(archive);
 	}
-	/* The procedural head (pipeline/avatar/) is not wired in yet. */
-	std::fprintf(stderr, "facekiosk synth: no ICT-FaceKit at %s and the procedural head is not available\n",
-		     archive.c_str());
-	return nullptr;
+	return pl::proceduralSynthHead();
 }
 
 } /* namespace */

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "pipeline/assets/obj_io.h"
+#include "pipeline/avatar/default_avatars.h"
 #include "pipeline/log.h"
 
 namespace facekiosk::pipeline {
@@ -58,7 +59,7 @@ uint32_t synthTimestamp60MHz(const Scenario &scenario, int frame)
 	return static_cast<uint32_t>(std::llround(frame * 60e6 / scenario.fps));
 }
 
-void applyIdentity(double identity, std::vector<std::array<float, 3>> &positionsM)
+void applyIdentity(double identity, const std::array<float, 3> &noseTipM, std::vector<std::array<float, 3>> &positionsM)
 {
 	if (identity == 0.0)
 		return;
@@ -66,13 +67,14 @@ void applyIdentity(double identity, std::vector<std::array<float, 3>> &positions
 	const double height = 1.0 + 0.06 * std::sin(1.7 * identity + 0.3 * identity * identity);
 	const double nose = 1.0 + 0.30 * std::sin(2.3 * identity);
 	const double jaw = 1.0 + 0.10 * std::sin(3.1 * identity);
-	const std::array<float, 3> tip = kIctNoseTipM;
+	const std::array<float, 3> &tip = noseTipM;
+	const double noseBaseZ = tip[2] - 0.036;
 	for (auto &p : positionsM) {
 		double x = p[0], y = p[1], z = p[2];
-		/* Nose: protrusion in front of z = 9.5 cm, fading out 3 cm from the tip. */
+		/* Nose: protrusion in front of 3.6 cm behind the tip, fading out 3 cm from the tip. */
 		const double r = std::hypot(x - tip[0], y - tip[1]);
-		const double wn = (1.0 - smoothstep(0.015, 0.03, r)) * smoothstep(0.09, 0.10, z);
-		z = 0.095 + (z - 0.095) * (1.0 + (nose - 1.0) * wn);
+		const double wn = (1.0 - smoothstep(0.015, 0.03, r)) * smoothstep(noseBaseZ - 0.005, noseBaseZ + 0.005, z);
+		z = noseBaseZ + (z - noseBaseZ) * (1.0 + (nose - 1.0) * wn);
 		/* Jaw: wider or narrower below the mouth. */
 		const double wj = smoothstep(-0.02, -0.08, y);
 		x *= 1.0 + (jaw - 1.0) * wj;
@@ -130,7 +132,7 @@ int SceneRenderer::render(int frame, SynthFrame &out)
 			continue;
 		const PersonState st = evaluate(person, tS);
 		head_.mix(st.weights, positions_);
-		applyIdentity(person.identity, positions_);
+		applyIdentity(person.identity, head_.neutral.positions[head_.landmarkVertices[30]], positions_);
 		computeVertexNormals(positions_, head_.neutral.triangles, normals_);
 		int ret = renderer_->updateVertices(personMesh_[i], positions_, normals_);
 		if (ret < 0) {
@@ -178,6 +180,26 @@ void SceneRenderer::truth(int frame, std::vector<TruthRow> &rows) const
 		rows.push_back({frame, static_cast<int64_t>(synthTimestamp60MHz(scenario_, frame) / 60), person.id, st.pose,
 				st.weights});
 	}
+}
+
+std::unique_ptr<IctFaceKit> proceduralSynthHead()
+{
+	std::optional<Avatar> avatar = buildDefaultAvatar("ada");
+	if (!avatar) {
+		log().error("synth: cannot build the procedural head");
+		return nullptr;
+	}
+	auto head = std::make_unique<IctFaceKit>();
+	head->neutral = std::move(avatar->mesh);
+	if (head->neutral.normals.size() != head->neutral.positions.size())
+		computeVertexNormals(head->neutral.positions, head->neutral.triangles, head->neutral.normals);
+	head->landmarkVertices = avatar->landmarks;
+	for (AvatarShape &shape : avatar->shapes) {
+		/* Shapes the generator does not make stay empty: their weights move nothing. */
+		if (auto index = blendshapeIndex(shape.name))
+			head->shapes[*index] = {std::move(shape.vertices), std::move(shape.deltasM)};
+	}
+	return head;
 }
 
 std::string truthCsvHeader()

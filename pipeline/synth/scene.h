@@ -35,9 +35,16 @@ uint32_t synthTimestamp60MHz(const Scenario &scenario, int frame);
 
 /**
  * \brief Deterministic proportions for `identity` (0 = the generic face): head-frame points are scaled in
- * width, height, nose protrusion and jaw width by factors 1 + a_k sin(f_k * identity).
+ * width, height, nose protrusion (around `noseTipM`) and jaw width by factors 1 + a_k sin(f_k * identity).
  */
-void applyIdentity(double identity, std::vector<std::array<float, 3>> &positionsM);
+void applyIdentity(double identity, const std::array<float, 3> &noseTipM, std::vector<std::array<float, 3>> &positionsM);
+
+/**
+ * \brief The project's procedural human head ("ada", pipeline/avatar/) in the IctFaceKit container:
+ * neutral mesh, its generated blendshapes by name, its 68 landmark vertices. Its head frame has ICT's
+ * axes; its origin is between the eyes at eye level inside the head. \return nullptr on failure, logged
+ */
+std::unique_ptr<IctFaceKit> proceduralSynthHead();
 
 /**
  * \brief Renders a scenario frame by frame: each person's head (neutral + sum w_i delta_i, identity,

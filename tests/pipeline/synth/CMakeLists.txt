@@ -3,3 +3,4 @@ facekiosk_add_test(facekiosk-test-synth-kinect-model SOURCES test_kinect_model.c
 facekiosk_add_test(facekiosk-test-synth-truth-csv SOURCES test_truth_csv.cpp LIBS facekiosk_pipeline LABELS unit)
 facekiosk_add_test(facekiosk-test-synth-render SOURCES test_synth_render.cpp LIBS facekiosk_pipeline LABELS render)
 facekiosk_add_test(facekiosk-test-synth-cli SOURCES test_synth_cli.cpp LIBS facekiosk_pipeline facekiosk_driver LABELS render)
+facekiosk_add_test(facekiosk-test-synth-procedural SOURCES test_synth_procedural.cpp LIBS facekiosk_pipeline LABELS render)
