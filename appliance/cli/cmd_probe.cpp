@@ -382,7 +382,9 @@ int probe(int argc, char **argv)
 			const double wall = wallclockSeconds();
 			int w = isDepth ? writer->writeDepth(depth, ts, wall) : writer->writeRgb(rgb, ts, wall);
 			drv::MotorState ms;
-			if (w == 0 && isDepth && motor && device->motor().readState(&ms) == 0)
+			/* fakenect-record snapshots the accelerometer per event batch; every 15th depth frame
+			 * (0.5 s) is enough and keeps control transfers off the frame path. */
+			if (w == 0 && isDepth && motor && r.info.sequence % 15 == 0 && device->motor().readState(&ms) == 0)
 				w = writer->writeAccel(drv::AccelSample{ms.accelX, ms.accelY, ms.accelZ, ms.tiltHalfDegrees,
 									ms.tiltStatus},
 						       ts, wall);

@@ -202,3 +202,24 @@ TEST(KinectProtocol, StartSequences)
 	EXPECT_EQ(c[3].reg, kRegVideoStream);
 	EXPECT_EQ(c[3].value, kVideoStreamColor);
 }
+
+#include "driver/frame_pairing.h"
+
+TEST(FramePairing, PairsSkewedStreamsByTimestamp)
+{
+	FramePairer p;
+	/* Depth runs 3 frames ahead of colour; colour is 30000 ticks late (0.5 ms). */
+	for (uint64_t k = 0; k < 3; k++)
+		EXPECT_FALSE(p.push(StreamType::Depth, k, 1000 + k * kTicksPerFrame30));
+	for (uint64_t k = 0; k < 3; k++) {
+		auto pair = p.push(StreamType::Video, 10 + k, 31000 + k * kTicksPerFrame30);
+		ASSERT_TRUE(pair);
+		EXPECT_EQ(pair->depthSequence, k);
+		EXPECT_EQ(pair->colorSequence, 10 + k);
+		EXPECT_EQ(pair->skewTicks, 30000);
+	}
+	/* A colour frame half a period away from everything does not pair; nor does a frame twice. */
+	EXPECT_FALSE(p.push(StreamType::Video, 20, 1000 + 3 * kTicksPerFrame30 + kTicksPerFrame30 / 2 + 1));
+	EXPECT_FALSE(p.push(StreamType::Video, 21, 1000));
+	EXPECT_EQ(p.pairs(), 3u);
+}
