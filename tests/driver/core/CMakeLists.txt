@@ -27,7 +27,7 @@ endif()
 # keys are sorted, so one regular expression checks completion and the counters together.
 if(TARGET facekiosk AND TARGET facekiosk-emulator)
 	set(probe $<TARGET_FILE:facekiosk> probe --json --timeout 60)
-	add_test(NAME probe-emulator-clean COMMAND facekiosk-emulator -- ${probe} --frames 30)
+	add_test(NAME probe-emulator-clean COMMAND facekiosk-emulator --pace -- ${probe} --frames 30)
 	set_tests_properties(probe-emulator-clean PROPERTIES
 		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":0,.*\"frames_depth\":30,\"frames_rgb\":30,\"lost_packets\":0,")
 	add_test(NAME probe-emulator-loss COMMAND facekiosk-emulator --faults loss=0.01 -- ${probe} --frames 3)
