@@ -16,7 +16,9 @@ namespace facekiosk::pipeline {
 
 namespace {
 
-constexpr float kSparseThresholdM = 1e-7f;
+/* 10 um: below what any display shows; the global solve moves far vertices by less. */
+constexpr float kSparseThresholdM = 1e-5f;
+constexpr int kThreads = 2; /* the kiosk and the build machine have two cores */
 
 bool follows(uint8_t material)
 {
@@ -123,17 +125,22 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 	if (a.mesh.materials.size() != a.mesh.triangles.size())
 		a.mesh.materials.assign(a.mesh.triangles.size(), static_cast<uint8_t>(Material::Skin));
 
-	std::vector<std::array<float, 3>> deltas;
-	for (const ControlTemplate &t : templates) {
+	/* All shapes at once, on both cores, with the one factorisation. */
+	std::vector<std::array<std::array<float, 3>, 68>> controls;
+	for (const ControlTemplate &t : templates)
+		controls.push_back(controlDisplacements(t, lmPos));
+	std::vector<std::vector<std::array<float, 3>>> generated;
+	if (gen->generateBatch(controls, generated, kThreads) < 0) {
+		if (error)
+			*error = "the blendshapes could not be generated";
+		return std::nullopt;
+	}
+	for (size_t ti = 0; ti < templates.size(); ++ti) {
+		const ControlTemplate &t = templates[ti];
 		AvatarShape s;
 		s.name = t.name;
 		if (!t.moves.empty()) {
-			auto d = controlDisplacements(t, lmPos);
-			if (gen->generate(d, deltas) < 0) {
-				if (error)
-					*error = "blendshape " + t.name + " could not be generated";
-				return std::nullopt;
-			}
+			std::vector<std::array<float, 3>> &deltas = generated[ti];
 			for (const Follower &f : followers) {
 				std::array<float, 3> mean{0, 0, 0};
 				for (uint32_t c : f.anchors)

@@ -12,7 +12,7 @@ namespace facekiosk::pipeline {
 namespace {
 
 constexpr float kHeadDistanceM = 0.62f;
-constexpr float kNormalThreshold = 1e-4f;
+constexpr float kNormalThreshold = 2e-3f;
 
 } /* namespace */
 

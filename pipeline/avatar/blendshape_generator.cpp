@@ -6,9 +6,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 #include <Eigen/Dense>
@@ -21,6 +23,13 @@ namespace facekiosk::pipeline {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
 using Matrix = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+
+struct Scratch {
+	Matrix rhs, v, l, lp, rhsFree, vFree, target;
+	std::vector<std::array<double, 3>> d, dNext;
+	std::vector<uint8_t> inActive;
+	std::vector<uint32_t> active;
+};
 
 struct BlendshapeGenerator::Impl {
 	GeneratorOptions options;
@@ -37,16 +46,30 @@ struct BlendshapeGenerator::Impl {
 	std::vector<uint32_t> adjStart, adj;
 	std::vector<double> adjInvLen;
 	std::vector<bool> isControl;
-	/* Scratch reused by every shape. */
-	Matrix rhs, v, l, lp;
-	std::vector<std::array<double, 3>> d, dNext;
-	std::vector<uint8_t> inActive;
-	std::vector<uint32_t> active;
 	/* Hard constraints: the free vertices' system. */
 	std::vector<int> freeIndex;
 	std::vector<uint32_t> freeVertices;
 	SparseMatrix freeToControl; /* M_FC, columns indexed by full vertex index */
-	Matrix rhsFree, vFree, target;
+	Scratch scratch;             /* for generate() */
+
+	/* Per-thread working memory of one shape. */
+	Scratch makeScratch() const
+	{
+		Scratch w;
+		w.rhs.resize(n, 3);
+		w.v.resize(n, 3);
+		w.l.resize(n, 3);
+		w.lp.resize(n, 3);
+		w.d.resize(n);
+		w.dNext.resize(n);
+		w.inActive.assign(n, 0);
+		w.rhsFree.resize(freeVertices.size(), 3);
+		w.vFree.resize(freeVertices.size(), 3);
+		w.target.resize(n, 3);
+		return w;
+	}
+	int run(Scratch &w, std::span<const std::array<float, 3>> controlDisplacementM,
+		std::vector<std::array<float, 3>> &deltasM, std::vector<float> *factors) const;
 };
 
 namespace {
@@ -220,9 +243,6 @@ std::unique_ptr<BlendshapeGenerator> BlendshapeGenerator::create(const Mesh &neu
 		m.freeToControl.resize(nf, n);
 		m.freeToControl.setFromTriplets(ct.begin(), ct.end());
 		m.solver.compute(k);
-		m.rhsFree.resize(nf, 3);
-		m.vFree.resize(nf, 3);
-		m.target.resize(n, 3);
 	}
 	if (m.solver.info() != Eigen::Success)
 		return fail("the Laplacian system cannot be factorised (degenerate mesh)");
@@ -237,20 +257,44 @@ std::unique_ptr<BlendshapeGenerator> BlendshapeGenerator::create(const Mesh &neu
 			m.adjInvLen.push_back(1.0 / std::max(len, 1e-12));
 		}
 	}
-	m.rhs.resize(n, 3);
-	m.v.resize(n, 3);
-	m.l.resize(n, 3);
-	m.lp.resize(n, 3);
-	m.d.resize(n);
-	m.dNext.resize(n);
-	m.inActive.assign(n, 0);
+	m.scratch = m.makeScratch();
 	return g;
 }
 
 int BlendshapeGenerator::generate(std::span<const std::array<float, 3>> controlDisplacementM,
 				  std::vector<std::array<float, 3>> &deltasM)
 {
-	Impl &m = *impl_;
+	return impl_->run(impl_->scratch, controlDisplacementM, deltasM, &lastFactors_);
+}
+
+int BlendshapeGenerator::generateBatch(std::span<const std::array<std::array<float, 3>, 68>> controls,
+				       std::vector<std::vector<std::array<float, 3>>> &deltasM, int threads)
+{
+	deltasM.resize(controls.size());
+	threads = std::clamp(threads, 1, 8);
+	std::atomic<size_t> next{0};
+	std::atomic<int> status{0};
+	auto worker = [&](Scratch &w) {
+		for (size_t i = next++; i < controls.size(); i = next++)
+			if (int r = impl_->run(w, controls[i], deltasM[i], nullptr); r < 0)
+				status = r;
+	};
+	std::vector<Scratch> scratch;
+	for (int t = 1; t < threads; ++t)
+		scratch.push_back(impl_->makeScratch());
+	std::vector<std::thread> pool;
+	for (int t = 1; t < threads; ++t)
+		pool.emplace_back(worker, std::ref(scratch[t - 1]));
+	worker(impl_->scratch);
+	for (std::thread &t : pool)
+		t.join();
+	return status;
+}
+
+int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float, 3>> controlDisplacementM,
+				   std::vector<std::array<float, 3>> &deltasM, std::vector<float> *factors) const
+{
+	const Impl &m = *this;
 	if (controlDisplacementM.size() != m.controls.size())
 		return -EINVAL;
 	Matrix base;
@@ -262,48 +306,49 @@ int BlendshapeGenerator::generate(std::span<const std::array<float, 3>> controlD
 		for (size_t i = 0; i < m.controls.size(); ++i)
 			for (int k = 0; k < 3; ++k)
 				base(m.controls[i], k) += c2 * (m.v0(m.controls[i], k) + controlDisplacementM[i][k]);
-		solve = [&m, &base](const Matrix &lap) {
-			m.rhs = m.laplacianT * lap + base;
-			m.v = m.solver.solve(m.rhs);
+		solve = [&m, &w, &base](const Matrix &lap) {
+			w.rhs = m.laplacianT * lap + base;
+			w.v = m.solver.solve(w.rhs);
 		};
 	} else {
-		m.target.setZero();
+		w.target.setZero();
 		for (size_t i = 0; i < m.controls.size(); ++i)
 			for (int k = 0; k < 3; ++k)
-				m.target(m.controls[i], k) = m.v0(m.controls[i], k) + controlDisplacementM[i][k];
-		base = m.freeToControl * m.target;
+				w.target(m.controls[i], k) = m.v0(m.controls[i], k) + controlDisplacementM[i][k];
+		base = m.freeToControl * w.target;
 		for (size_t f = 0; f < m.freeVertices.size(); ++f)
 			base.row(f) += m.regulariser * m.v0.row(m.freeVertices[f]);
-		solve = [&m, &base](const Matrix &lap) {
+		solve = [&m, &w, &base](const Matrix &lap) {
 			for (size_t f = 0; f < m.freeVertices.size(); ++f)
-				m.rhsFree.row(f) = base.row(f) - lap.row(m.freeVertices[f]);
-			m.vFree = m.solver.solve(m.rhsFree);
-			m.v = m.target;
+				w.rhsFree.row(f) = base.row(f) - lap.row(m.freeVertices[f]);
+			w.vFree = m.solver.solve(w.rhsFree);
+			w.v = w.target;
 			for (size_t f = 0; f < m.freeVertices.size(); ++f)
-				m.v.row(m.freeVertices[f]) = m.vFree.row(f);
+				w.v.row(m.freeVertices[f]) = w.vFree.row(f);
 		};
 	}
 	solve(m.l0); /* the plain Laplacian result, and the AOI method's first step */
 
-	lastFactors_.clear();
+	if (factors)
+		factors->clear();
 	if (m.options.method == DeformMethod::Aoi) {
 		/* Eq. 12: spread the control displacements over the mesh, control neighbours weighing more. */
 		double maxD = 0;
-		std::fill(m.d.begin(), m.d.end(), std::array<double, 3>{0, 0, 0});
+		std::fill(w.d.begin(), w.d.end(), std::array<double, 3>{0, 0, 0});
 		for (size_t i = 0; i < m.controls.size(); ++i) {
 			for (int k = 0; k < 3; ++k)
-				m.d[m.controls[i]][k] = controlDisplacementM[i][k];
+				w.d[m.controls[i]][k] = controlDisplacementM[i][k];
 			maxD = std::max(maxD, static_cast<double>(std::hypot(controlDisplacementM[i][0], controlDisplacementM[i][1], controlDisplacementM[i][2])));
 		}
 		/* Sweep only the vertices the displacements have reached so far (one ring per sweep). */
-		std::fill(m.inActive.begin(), m.inActive.end(), 0);
-		m.active.clear();
-		auto activateAround = [&m](uint32_t vtx) {
+		std::fill(w.inActive.begin(), w.inActive.end(), 0);
+		w.active.clear();
+		auto activateAround = [&m, &w](uint32_t vtx) {
 			for (uint32_t e = m.adjStart[vtx]; e < m.adjStart[vtx + 1]; ++e) {
 				uint32_t j = m.adj[e];
-				if (!m.isControl[j] && !m.inActive[j]) {
-					m.inActive[j] = 1;
-					m.active.push_back(j);
+				if (!m.isControl[j] && !w.inActive[j]) {
+					w.inActive[j] = 1;
+					w.active.push_back(j);
 				}
 			}
 		};
@@ -311,56 +356,58 @@ int BlendshapeGenerator::generate(std::span<const std::array<float, 3>> controlD
 			if (controlDisplacementM[i][0] != 0 || controlDisplacementM[i][1] != 0 || controlDisplacementM[i][2] != 0)
 				activateAround(m.controls[i]);
 		for (int it = 0; it < m.options.aoiPropagationSteps; ++it) {
-			const size_t count = m.active.size();
+			const size_t count = w.active.size();
 			for (size_t a = 0; a < count; ++a) {
-				uint32_t vtx = m.active[a];
+				uint32_t vtx = w.active[a];
 				double sw = 0, acc[3] = {0, 0, 0};
 				for (uint32_t e = m.adjStart[vtx]; e < m.adjStart[vtx + 1]; ++e) {
 					uint32_t j = m.adj[e];
 					double wj = (m.isControl[j] ? m.options.aoiControlWeight : 1.0) * m.adjInvLen[e];
 					sw += wj;
 					for (int k = 0; k < 3; ++k)
-						acc[k] += wj * m.d[j][k];
+						acc[k] += wj * w.d[j][k];
 				}
 				for (int k = 0; k < 3; ++k)
-					m.dNext[vtx][k] = sw > 0 ? acc[k] / sw : 0.0;
+					w.dNext[vtx][k] = sw > 0 ? acc[k] / sw : 0.0;
 			}
 			for (size_t a = 0; a < count; ++a) {
-				uint32_t vtx = m.active[a];
-				m.d[vtx] = m.dNext[vtx];
-				if (m.inActive[vtx] == 1 && (m.d[vtx][0] != 0 || m.d[vtx][1] != 0 || m.d[vtx][2] != 0)) {
-					m.inActive[vtx] = 2; /* reached: its neighbours join the next sweep */
+				uint32_t vtx = w.active[a];
+				w.d[vtx] = w.dNext[vtx];
+				if (w.inActive[vtx] == 1 && (w.d[vtx][0] != 0 || w.d[vtx][1] != 0 || w.d[vtx][2] != 0)) {
+					w.inActive[vtx] = 2; /* reached: its neighbours join the next sweep */
 					activateAround(vtx);
 				}
 			}
 		}
 		/* Eq. 13: delta_v = min(|d_v| s, 1). */
 		const double s = maxD > 0 ? m.options.aoiScale / maxD : 0.0;
-		lastFactors_.resize(m.n);
+		if (factors)
+			factors->resize(m.n);
 		Eigen::VectorXd factor(m.n);
 		for (size_t vtx = 0; vtx < m.n; ++vtx) {
-			factor[vtx] = std::min(std::hypot(m.d[vtx][0], m.d[vtx][1], m.d[vtx][2]) * s, 1.0);
-			lastFactors_[vtx] = static_cast<float>(factor[vtx]);
+			factor[vtx] = std::min(std::hypot(w.d[vtx][0], w.d[vtx][1], w.d[vtx][2]) * s, 1.0);
+			if (factors)
+				(*factors)[vtx] = static_cast<float>(factor[vtx]);
 		}
 		/* Process 1, step 4: rotate the Laplacian coordinates with the surface inside the AOI,
 		 * keep their lengths, and keep the neutral ones outside. */
 		for (int it = 0; it < m.options.iterations; ++it) {
-			m.lp = m.laplacian * m.v;
+			w.lp = m.laplacian * w.v;
 			for (size_t vtx = 0; vtx < m.n; ++vtx) {
-				double len = m.lp.row(vtx).norm();
+				double len = w.lp.row(vtx).norm();
 				double f = factor[vtx];
 				if (len > 1e-15)
-					m.l.row(vtx) = f * (m.l0Norm[vtx] / len) * m.lp.row(vtx) + (1 - f) * m.l0.row(vtx);
+					w.l.row(vtx) = f * (m.l0Norm[vtx] / len) * w.lp.row(vtx) + (1 - f) * m.l0.row(vtx);
 				else
-					m.l.row(vtx) = m.l0.row(vtx);
+					w.l.row(vtx) = m.l0.row(vtx);
 			}
-			solve(m.l);
+			solve(w.l);
 		}
 	}
 	deltasM.resize(m.n);
 	for (size_t vtx = 0; vtx < m.n; ++vtx)
 		for (int k = 0; k < 3; ++k)
-			deltasM[vtx][k] = static_cast<float>(m.v(vtx, k) - m.v0(vtx, k));
+			deltasM[vtx][k] = static_cast<float>(w.v(vtx, k) - m.v0(vtx, k));
 	return 0;
 }
 

@@ -58,6 +58,13 @@ public:
 	[[nodiscard]] int generate(std::span<const std::array<float, 3>> controlDisplacementM,
 				   std::vector<std::array<float, 3>> &deltasM);
 
+	/**
+	 * \brief Many blendshapes at once on `threads` threads sharing the one factorisation (68 control
+	 * points each). \return 0 or -EINVAL
+	 */
+	[[nodiscard]] int generateBatch(std::span<const std::array<std::array<float, 3>, 68>> controls,
+					std::vector<std::vector<std::array<float, 3>>> &deltasM, int threads);
+
 	/** \brief Per vertex, the last shape's deformation factor delta_v (eq. 13; empty for Laplacian). */
 	const std::vector<float> &lastDeformationFactors() const { return lastFactors_; }
 	/** \brief Per vertex, whether its connected component holds a control point. */

@@ -462,8 +462,13 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 	const float bg[4] = {params.backgroundRgb[0], params.backgroundRgb[1], params.backgroundRgb[2], 1.0f};
 	const float zero[4] = {0, 0, 0, 0};
 	const float one = 1.0f;
+	/* The metric-depth attachment costs fill rate: draw into it only when depth is asked for. */
+	const bool wantDepth = !out.depthM.empty();
+	const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, wantDepth ? GL_COLOR_ATTACHMENT1 : GL_NONE};
+	gl_.glDrawBuffers(2, bufs);
 	gl_.glClearBufferfv(GL_COLOR, 0, bg);
-	gl_.glClearBufferfv(GL_COLOR, 1, zero);
+	if (wantDepth)
+		gl_.glClearBufferfv(GL_COLOR, 1, zero);
 	gl_.glClearBufferfv(GL_DEPTH, 0, &one);
 
 	gl_.glUseProgram(program_);

@@ -1,6 +1,8 @@
 /*
  * facekiosk-avatar-shots OUTDIR: render each default avatar at neutral and key expressions
- * (docs/images/avatar-<name>-<expression>.png, 320x240, 2x supersampled) plus a contact sheet.
+ * (docs/images/avatar-<name>-<expression>.png, 320x240, 2x supersampled), and a contact sheet to SHEET.png.
+ *
+ *   facekiosk-avatar-shots OUTDIR [SHEET.png]
  */
 #include <cstdio>
 #include <string>
@@ -70,9 +72,11 @@ int main(int argc, char **argv)
 		cv::hconcat(tiles, row);
 		rows.push_back(row);
 	}
-	cv::Mat sheet;
-	cv::vconcat(rows, sheet);
-	cv::resize(sheet, sheet, {}, 0.75, 0.75, cv::INTER_AREA);
-	cv::imwrite(out + "/avatar-sheet.png", sheet);
+	/* A contact sheet for looking at all renders at once (not for docs: too large). */
+	if (argc > 2) {
+		cv::Mat sheet;
+		cv::vconcat(rows, sheet);
+		cv::imwrite(argv[2], sheet);
+	}
 	return 0;
 }

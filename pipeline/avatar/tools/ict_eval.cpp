@@ -54,8 +54,8 @@ cv::Mat renderPanel(Renderer &r, int id, const Mesh &neutral, const std::vector<
 	if (r.updateVertices(id, pos, normals) < 0)
 		return {};
 	RenderParams p;
-	const int w = 240 * 2, h = 300 * 2;
-	p.camera = {w, h, 1350.0f, 1350.0f, w / 2.0f, h / 2.0f, 0.1f, 10.0f};
+	const int w = 190 * 2, h = 230 * 2;
+	p.camera = {w, h, 1070.0f, 1070.0f, w / 2.0f, h / 2.0f, 0.1f, 10.0f};
 	p.backgroundRgb = {0.16f, 0.18f, 0.22f};
 	DrawItem it;
 	it.meshId = id;
@@ -67,7 +67,7 @@ cv::Mat renderPanel(Renderer &r, int id, const Mesh &neutral, const std::vector<
 	cv::Mat img(h, w, CV_8UC4, rgba.data()), bgr, small;
 	cv::cvtColor(img, bgr, cv::COLOR_RGBA2BGR);
 	cv::resize(bgr, small, {w / 2, h / 2}, 0, 0, cv::INTER_AREA);
-	cv::putText(small, label, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {230, 230, 230}, 1, cv::LINE_AA);
+	cv::putText(small, label, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {230, 230, 230}, 1, cv::LINE_AA);
 	return small;
 }
 
@@ -173,7 +173,7 @@ int main(int argc, char **argv)
 							       renderPanel(*renderer, meshId, neutral, dLsq, "Laplacian LSQ")};
 				cv::Mat sheet;
 				cv::hconcat(panels, sheet);
-				cv::imwrite(images + "/ict-" + p + ".png", sheet);
+				cv::imwrite(images + "/ict-" + p + ".png", sheet, {cv::IMWRITE_PNG_COMPRESSION, 9});
 			}
 		}
 	}

@@ -16,7 +16,7 @@ const Avatar &ada()
 }
 
 /* 67 blendshapes (the paper's count: the 53 templates, then the first 14 again) on a head of about 10k vertices,
- * including the one factorisation. */
+ * including the one factorisation; the argument is the thread count. */
 void BM_Generate67(benchmark::State &state)
 {
 	HeadStyle s = humanHeadStyle();
@@ -27,20 +27,21 @@ void BM_Generate67(benchmark::State &state)
 	for (size_t i = 0; i < 68; ++i)
 		lm[i] = h.mesh.positions[h.landmarks[i]];
 	const auto &templates = defaultControlTemplates();
-	std::vector<std::array<float, 3>> deltas;
+	std::vector<std::array<std::array<float, 3>, 68>> controls;
+	for (size_t k = 0; k < 67; ++k)
+		controls.push_back(controlDisplacements(templates[k % templates.size()], lm));
+	std::vector<std::vector<std::array<float, 3>>> deltas;
+	const int threads = static_cast<int>(state.range(0));
 	for (auto _ : state) {
 		std::string error;
 		auto g = BlendshapeGenerator::create(h.mesh, h.landmarks, GeneratorOptions{}, &error);
-		for (size_t k = 0; k < 67; ++k) {
-			auto d = controlDisplacements(templates[k % templates.size()], lm);
-			if (g->generate(d, deltas) < 0)
-				state.SkipWithError("generate failed");
-		}
+		if (g->generateBatch(controls, deltas, threads) < 0)
+			state.SkipWithError("generate failed");
 		benchmark::DoNotOptimize(deltas.data());
 	}
 	state.counters["vertices"] = static_cast<double>(h.mesh.positions.size());
 }
-BENCHMARK(BM_Generate67)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Generate67)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 BlendshapeWeights someWeights(int frame)
 {
