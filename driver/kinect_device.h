@@ -21,8 +21,9 @@ struct KinectOptions {
 	bool color = true;
 	DepthFormat depthFormat = DepthFormat::Packed11;
 	int reopenIntervalMs = 100;     /* retry period while unplugged */
-	unsigned commandTimeoutMs = 1000; /* one camera command, reply polling included */
-	unsigned controlTimeoutMs = 500;  /* one control transfer (the kernel driver uses 500 ms too) */
+	/* Generous: libfreenect waits forever; loss is detected by NO_DEVICE, not by these. */
+	unsigned commandTimeoutMs = 5000; /* one camera command, reply polling included */
+	unsigned controlTimeoutMs = 2000; /* one control transfer (the kernel driver uses 500 ms) */
 };
 
 /** \brief A snapshot of one stream's counters (assembly + transfer ring). */

@@ -76,7 +76,26 @@ public:
 				free_[s][i] = false;
 				return std::span<uint8_t>(buffers_[s][i].data(), bytes);
 			}
+		/* Latest wins (as the appliance's mailbox): reuse this stream's oldest unconsumed frame. */
+		for (size_t k = 0; k < count_; k++) {
+			Ready &r = ready_[(head_ + k) % ready_.size()];
+			if (r.stream != s)
+				continue;
+			const size_t index = r.index;
+			for (size_t j = k; j + 1 < count_; j++)
+				ready_[(head_ + j) % ready_.size()] = ready_[(head_ + j + 1) % ready_.size()];
+			count_--;
+			skipped_[s]++;
+			return std::span<uint8_t>(buffers_[s][index].data(), bytes);
+		}
 		return {};
+	}
+
+	/** \brief Frames replaced by newer ones before the consumer got to them. */
+	uint64_t skipped(size_t stream)
+	{
+		std::lock_guard lock(mutex_);
+		return skipped_[stream];
 	}
 
 	void commit(std::span<uint8_t> buffer, const drv::FrameInfo &info) override
@@ -143,6 +162,7 @@ private:
 	std::array<std::array<bool, kBuffersPerStream>, drv::kNumStreams> free_{};
 	std::array<Ready, drv::kNumStreams * kBuffersPerStream> ready_{};
 	size_t head_ = 0, count_ = 0;
+	uint64_t skipped_[drv::kNumStreams] = {};
 	int lostEvents_ = 0, backEvents_ = 0;
 };
 
@@ -421,10 +441,11 @@ int probe(int argc, char **argv)
 		resyncs += st.resyncs;
 		const nlohmann::json lat = rep.sensorToDelivery.json();
 		std::printf("%-5s frames %llu  fps %.2f  lost packets %llu  bad packets %llu  dropped frames %llu  "
-			    "resyncs %llu  underruns %llu  usb errors %llu  latency p50 %.2f ms max %.2f ms\n",
+			    "resyncs %llu  underruns %llu  skipped %llu  usb errors %llu  latency p50 %.2f ms max %.2f ms\n",
 			    names[s], (unsigned long long)rep.delivered, fps, (unsigned long long)st.lostPackets,
 			    (unsigned long long)st.badPackets, (unsigned long long)st.droppedFrames,
 			    (unsigned long long)st.resyncs, (unsigned long long)st.underruns,
+			    (unsigned long long)sink.skipped(s),
 			    (unsigned long long)st.transferErrors, lat.is_null() ? 0.0 : lat["p50_ms"].get<double>(),
 			    lat.is_null() ? 0.0 : lat["max_ms"].get<double>());
 		out[names[s]] = {{"frames", rep.delivered},
@@ -435,6 +456,7 @@ int probe(int argc, char **argv)
 				 {"dropped_frames", st.droppedFrames},
 				 {"resyncs", st.resyncs},
 				 {"underruns", st.underruns},
+				 {"consumer_skipped", sink.skipped(s)},
 				 {"usb_errors", st.transferErrors},
 				 {"sensor_to_delivery", lat},
 				 {"eof_to_delivery", rep.eofToDelivery.json()}};
