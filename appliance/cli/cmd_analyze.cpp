@@ -1,14 +1,376 @@
-/* facekiosk analyze: not implemented yet (placeholder until its issue lands). */
+/*
+ * facekiosk analyze: run the vision pipeline (pipeline/face) over a fakenect recording or a video file and
+ * write one CSV row per frame and tracked person (docs/pipeline.md). It never reads truth.csv.
+ */
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "appliance/cli/commands.h"
+#include "driver/recording/fakenect.h"
+#include "driver/registration.h"
+#include "pipeline/face/face_pipeline.h"
 
 namespace facekiosk::appliance::cli {
 
-int analyze(int, char **)
+namespace {
+
+namespace pl = facekiosk::pipeline;
+
+constexpr float kRadToDeg = 180.0f / std::numbers::pi_v<float>;
+
+struct Timings {
+	std::vector<double> total;
+	std::array<std::vector<double>, pl::kFaceStageCount> stages;
+};
+
+/* Selected person's jawOpen, smile and blink per frame, for --plot. */
+struct Trace {
+	std::vector<float> jaw, smile, blink;
+};
+
+void writeHeader(std::FILE *out)
 {
-	std::fprintf(stderr, "facekiosk analyze: not implemented yet\n");
-	return 1;
+	std::fprintf(out, "frame,timestamp_us,person,selected,tx,ty,tz,yaw,pitch,roll,degraded");
+	for (auto name : pl::kBlendshapeNames)
+		std::fprintf(out, ",%.*s", int(name.size()), name.data());
+	std::fprintf(out, "\n");
+}
+
+void writeRows(std::FILE *out, int64_t frame, const pl::FaceResult &r, Trace *trace)
+{
+	bool traced = false;
+	for (int i = 0; i < r.personCount; ++i) {
+		const pl::PersonResult &p = r.people[size_t(i)];
+		const Eigen::Vector3f &t = p.pose.translationM;
+		std::fprintf(out, "%lld,%lld,%d,%d,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%d", (long long)frame,
+			     (long long)r.timestampUs, p.id, p.selected ? 1 : 0, t.x(), t.y(), t.z(),
+			     p.pose.yawRad() * kRadToDeg, p.pose.pitchRad() * kRadToDeg, p.pose.rollRad() * kRadToDeg,
+			     p.degraded ? 1 : 0);
+		for (float w : p.weights)
+			std::fprintf(out, ",%.4f", w);
+		std::fprintf(out, "\n");
+		if (p.selected && trace) {
+			auto w = [&](const char *n) { return p.weights[*pl::blendshapeIndex(n)]; };
+			trace->jaw.push_back(w("jawOpen"));
+			trace->smile.push_back(0.5f * (w("mouthSmile_L") + w("mouthSmile_R")));
+			trace->blink.push_back(0.5f * (w("eyeBlink_L") + w("eyeBlink_R")));
+			traced = true;
+		}
+	}
+	if (trace && !traced) {
+		trace->jaw.push_back(NAN);
+		trace->smile.push_back(NAN);
+		trace->blink.push_back(NAN);
+	}
+}
+
+void record(Timings *t, const pl::FaceResult &r)
+{
+	t->total.push_back(r.totalMs);
+	for (size_t i = 0; i < pl::kFaceStageCount; ++i)
+		t->stages[i].push_back(r.stages[i].ms);
+}
+
+double percentile(std::vector<double> v, double q)
+{
+	if (v.empty())
+		return 0.0;
+	std::sort(v.begin(), v.end());
+	const size_t i = std::min(v.size() - 1, size_t(std::ceil(q * double(v.size()))) - (q > 0 ? 1 : 0));
+	return v[i];
+}
+
+int writeStats(const std::string &path, const Timings &t)
+{
+	std::FILE *f = std::fopen(path.c_str(), "w");
+	if (!f) {
+		std::fprintf(stderr, "facekiosk analyze: cannot write %s\n", path.c_str());
+		return 1;
+	}
+	std::fprintf(f, "{\"total\": {\"median_ms\": %.4f, \"p99_ms\": %.4f}, \"stages\": {", percentile(t.total, 0.5),
+		     percentile(t.total, 0.99));
+	for (size_t i = 0; i < pl::kFaceStageCount; ++i)
+		std::fprintf(f, "%s\"%.*s\": {\"median_ms\": %.4f, \"p99_ms\": %.4f}", i ? ", " : "",
+			     int(pl::kFaceStageNames[i].size()), pl::kFaceStageNames[i].data(), percentile(t.stages[i], 0.5),
+			     percentile(t.stages[i], 0.99));
+	std::fprintf(f, "}, \"frames\": %zu}\n", t.total.size());
+	std::fclose(f);
+	return 0;
+}
+
+/* jawOpen, smile and blink of the selected person over time, drawn with OpenCV. */
+int writePlot(const std::string &path, const Trace &tr, double fps, const std::string &title)
+{
+	const int w = 1000, h = 420, left = 60, right = 20, top = 40, bottom = 50;
+	cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+	const int n = int(tr.jaw.size());
+	auto X = [&](int i) { return left + int(double(i) / std::max(1, n - 1) * (w - left - right)); };
+	auto Y = [&](float v) { return top + int((1.0f - v) * float(h - top - bottom)); };
+	for (int k = 0; k <= 4; ++k) {
+		const float v = float(k) / 4.0f;
+		cv::line(img, {left, Y(v)}, {w - right, Y(v)}, cv::Scalar(225, 225, 225));
+		cv::putText(img, cv::format("%.2f", v), {8, Y(v) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+	}
+	const double seconds = n / std::max(1.0, fps);
+	for (int s = 0; s <= int(seconds); s += std::max(1, int(seconds / 10))) {
+		const int x = X(int(s * fps));
+		cv::line(img, {x, h - bottom}, {x, h - bottom + 5}, cv::Scalar(0, 0, 0));
+		cv::putText(img, cv::format("%ds", s), {x - 8, h - bottom + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+	}
+	cv::rectangle(img, {left, top}, {w - right, h - bottom}, cv::Scalar(0, 0, 0));
+	const struct {
+		const std::vector<float> *v;
+		cv::Scalar colour;
+		const char *name;
+	} series[] = {{&tr.jaw, cv::Scalar(200, 60, 0), "jawOpen"},
+		      {&tr.smile, cv::Scalar(0, 160, 0), "mouthSmile (L+R)/2"},
+		      {&tr.blink, cv::Scalar(0, 0, 210), "eyeBlink (L+R)/2"}};
+	int legendX = left + 10;
+	for (const auto &s : series) {
+		for (int i = 1; i < n; ++i) {
+			const float a = (*s.v)[size_t(i - 1)], b = (*s.v)[size_t(i)];
+			if (std::isfinite(a) && std::isfinite(b))
+				cv::line(img, {X(i - 1), Y(a)}, {X(i), Y(b)}, s.colour, 2, cv::LINE_AA);
+		}
+		cv::line(img, {legendX, 22}, {legendX + 25, 22}, s.colour, 3);
+		cv::putText(img, s.name, {legendX + 30, 27}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0));
+		legendX += 230;
+	}
+	cv::putText(img, title, {left, h - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(60, 60, 60));
+	if (!cv::imwrite(path, img)) {
+		std::fprintf(stderr, "facekiosk analyze: cannot write %s\n", path.c_str());
+		return 1;
+	}
+	return 0;
+}
+
+struct Ablation {
+	std::string estimator = "paper";
+	bool noWeighting = false, noCompensation = false, noMerging = false;
+};
+
+void applyAblation(const Ablation &a, pl::FacePipelineOptions *o)
+{
+	o->expression.samples.weighting = !a.noWeighting;
+	o->expression.samples.compensation = !a.noCompensation;
+	o->expression.samples.merging = !a.noMerging;
+	o->expression.estimator = a.estimator == "minmax" ? pl::RangeEstimator::RunningMinMax
+				  : a.estimator == "median" ? pl::RangeEstimator::MedianDecay
+							    : pl::RangeEstimator::Paper;
+}
+
+/* Pair every depth frame with the colour frame nearest in device time (60 MHz ticks). */
+std::vector<int> pairColour(const std::vector<driver::RecordingEntry> &entries)
+{
+	std::vector<int> rgb;
+	for (size_t i = 0; i < entries.size(); ++i)
+		if (entries[i].type == driver::SampleType::Rgb)
+			rgb.push_back(int(i));
+	std::vector<int> pair;
+	size_t j = 0;
+	for (const auto &e : entries) {
+		if (e.type != driver::SampleType::Depth)
+			continue;
+		if (rgb.empty()) {
+			pair.push_back(-1);
+			continue;
+		}
+		auto dist = [&](size_t k) {
+			return std::abs(int64_t(int32_t(entries[size_t(rgb[k])].timestamp60MHz - e.timestamp60MHz)));
+		};
+		while (j + 1 < rgb.size() && dist(j + 1) <= dist(j))
+			++j;
+		pair.push_back(rgb[j]);
+	}
+	return pair;
+}
+
+int analyzeRecording(const std::string &dir, pl::FacePipelineOptions options, std::FILE *out, Timings *timings,
+		     Trace *trace, int maxFrames)
+{
+	auto reader = driver::FakenectReader::open(dir);
+	if (!reader) {
+		std::fprintf(stderr, "facekiosk analyze: cannot open recording %s\n", dir.c_str());
+		return 1;
+	}
+	/* A device.json with reg_info means raw depth from a real Kinect: register it to the colour camera.
+	 * Synthetic recordings are rendered from the colour camera and carry no reg_info. */
+	driver::Calibration calibration = driver::defaultCalibration();
+	bool registerDepth = false;
+	if (auto json = reader->deviceJson()) {
+		if (auto c = driver::parseDeviceJson(*json)) {
+			calibration = *c;
+			registerDepth = json->find("reg_info") != std::string::npos;
+		}
+	}
+	auto registration = driver::Registration::create(calibration);
+	if (!registration)
+		return 1;
+	auto pipeline = pl::FacePipeline::create(options);
+	if (!pipeline)
+		return 1;
+	const auto &entries = reader->entries();
+	const std::vector<int> colour = pairColour(entries);
+	std::vector<uint16_t> raw(640 * 480), mm(640 * 480);
+	std::vector<uint8_t> rgb(640 * 480 * 3, 0);
+	int64_t frame = 0;
+	int lastRgb = -1;
+	uint32_t firstTs = 0;
+	int64_t elapsedTicks = 0;
+	uint32_t prevTs = 0;
+	for (const auto &e : entries) {
+		if (e.type != driver::SampleType::Depth)
+			continue;
+		if (maxFrames >= 0 && frame >= maxFrames)
+			break;
+		const int c = colour[size_t(frame)];
+		if (c >= 0 && c != lastRgb) {
+			if (reader->readRgb(entries[size_t(c)], rgb) < 0) {
+				std::fprintf(stderr, "facekiosk analyze: bad colour frame %s\n", entries[size_t(c)].fileName.c_str());
+				return 1;
+			}
+			lastRgb = c;
+		}
+		if (reader->readDepth(e, raw) < 0) {
+			std::fprintf(stderr, "facekiosk analyze: bad depth frame %s\n", e.fileName.c_str());
+			return 1;
+		}
+		const int rc = registerDepth ? registration->registerDepth(raw, mm) : registration->depthToMm(raw, mm);
+		if (rc < 0)
+			return 1;
+		if (frame == 0)
+			firstTs = prevTs = e.timestamp60MHz;
+		elapsedTicks += int64_t(uint32_t(e.timestamp60MHz - prevTs)); /* wraps every 71 s */
+		prevTs = e.timestamp60MHz;
+		(void)firstTs;
+		pl::FaceFrame f;
+		f.rgb = rgb.data();
+		f.depthMm = mm.data();
+		f.timestampUs = elapsedTicks / 60;
+		const pl::FaceResult &r = pipeline->process(f);
+		record(timings, r);
+		writeRows(out, frame, r, trace);
+		++frame;
+	}
+	return 0;
+}
+
+int analyzeVideo(const std::string &path, pl::FacePipelineOptions options, std::FILE *out, Timings *timings,
+		 Trace *trace, int maxFrames, double *fps)
+{
+	cv::VideoCapture cap(path);
+	if (!cap.isOpened()) {
+		std::fprintf(stderr, "facekiosk analyze: cannot open video %s\n", path.c_str());
+		return 1;
+	}
+	const int w = int(cap.get(cv::CAP_PROP_FRAME_WIDTH)), h = int(cap.get(cv::CAP_PROP_FRAME_HEIGHT));
+	*fps = cap.get(cv::CAP_PROP_FPS);
+	if (!(*fps > 0))
+		*fps = 30.0;
+	options.width = w;
+	options.height = h;
+	options.rgbOnly = true;
+	/* An unknown webcam: the Kinect colour camera's field of view, scaled to the frame width. */
+	options.intrinsics.fx = options.intrinsics.fy = 525.0f * float(w) / 640.0f;
+	options.intrinsics.cx = 0.5f * float(w) - 0.5f;
+	options.intrinsics.cy = 0.5f * float(h) - 0.5f;
+	auto pipeline = pl::FacePipeline::create(options);
+	if (!pipeline)
+		return 1;
+	cv::Mat bgr, rgb(h, w, CV_8UC3);
+	int64_t frame = 0;
+	while (cap.read(bgr)) {
+		if (maxFrames >= 0 && frame >= maxFrames)
+			break;
+		if (bgr.cols != w || bgr.rows != h)
+			cv::resize(bgr, bgr, cv::Size(w, h));
+		cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+		pl::FaceFrame f;
+		f.rgb = rgb.data;
+		f.width = w;
+		f.height = h;
+		f.timestampUs = int64_t(double(frame) * 1e6 / *fps);
+		const pl::FaceResult &r = pipeline->process(f);
+		record(timings, r);
+		writeRows(out, frame, r, trace);
+		++frame;
+	}
+	if (frame == 0) {
+		std::fprintf(stderr, "facekiosk analyze: no frame decoded from %s\n", path.c_str());
+		return 1;
+	}
+	return 0;
+}
+
+} /* namespace */
+
+int analyze(int argc, char **argv)
+{
+	CLI::App app{"Run the vision pipeline over a fakenect recording or a video; write weights.csv"};
+	app.name("facekiosk analyze");
+	std::string recording, video, outPath, statsPath, plotPath, model;
+	int maxFrames = -1;
+	Ablation ablation;
+	pl::FacePipelineOptions options;
+	auto *src = app.add_option_group("source");
+	src->add_option("--recording", recording, "fakenect recording directory (INDEX.txt)");
+	src->add_option("--video", video, "video file: RGB only (degraded), decoded by OpenCV");
+	src->require_option(1);
+	app.add_option("--out", outPath, "weights CSV to write")->required();
+	app.add_option("--stats", statsPath, "per-stage timing JSON to write");
+	app.add_option("--plot", plotPath, "PNG plot of the selected person's jawOpen, smile and blink");
+	app.add_option("--max-frames", maxFrames, "stop after this many frames");
+	app.add_option("--model", options.landmarkModelPath, "dlib 68-point model (.dat or .dat.bz2)");
+	app.add_option("--fx", options.intrinsics.fx, "colour camera focal length, px (recordings)");
+	app.add_option("--fy", options.intrinsics.fy, "colour camera focal length, px (recordings)");
+	app.add_option("--cx", options.intrinsics.cx, "principal point x, px (recordings)");
+	app.add_option("--cy", options.intrinsics.cy, "principal point y, px (recordings)");
+	app.add_flag("--rgb-only", options.rgbOnly, "ignore the depth stream (the degraded path)");
+	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax or median (ablation)")
+		->check(CLI::IsMember({"paper", "minmax", "median"}));
+	app.add_flag("--no-weighting", ablation.noWeighting, "ablation: every sample weighs 1");
+	app.add_flag("--no-compensation", ablation.noCompensation, "ablation: no compensation samples");
+	app.add_flag("--no-merging", ablation.noMerging, "ablation: a full sample set drops its oldest sample");
+	try {
+		app.parse(argc, argv);
+	} catch (const CLI::ParseError &e) {
+		return app.exit(e) ? 2 : 0;
+	}
+	applyAblation(ablation, &options);
+
+	std::FILE *out = std::fopen(outPath.c_str(), "w");
+	if (!out) {
+		std::fprintf(stderr, "facekiosk analyze: cannot write %s\n", outPath.c_str());
+		return 1;
+	}
+	writeHeader(out);
+	Timings timings;
+	Trace trace;
+	double fps = 30.0;
+	const int rc = recording.empty() ? analyzeVideo(video, options, out, &timings, &trace, maxFrames, &fps)
+					 : analyzeRecording(recording, options, out, &timings, &trace, maxFrames);
+	std::fclose(out);
+	if (rc)
+		return rc;
+	if (!statsPath.empty() && writeStats(statsPath, timings))
+		return 1;
+	if (!plotPath.empty()) {
+		const std::string name = std::filesystem::path(recording.empty() ? video : recording).filename().string();
+		if (writePlot(plotPath, trace, fps, name + ": selected person, " + std::to_string(trace.jaw.size()) + " frames"))
+			return 1;
+	}
+	return 0;
 }
 
 } /* namespace facekiosk::appliance::cli */

@@ -29,7 +29,7 @@ struct Track {
 	int region = -1; /* head region index this frame, -1 none */
 	HeadRegion lastRegion;
 	bool poseValid = false;
-	HeadPose rawPose, pose;
+	FacePose rawPose, pose;
 	NearestReference reference;
 	bool degraded = false;
 	/* landmarks */
@@ -232,7 +232,7 @@ void FacePipeline::Impl::collectCloud(const Track &t, int maxPoints) noexcept
 {
 	cloud.clear();
 	const HeadRegion &r = ctx.regions[size_t(t.region)];
-	const CameraIntrinsics &K = options.intrinsics;
+	const ColorIntrinsics &K = options.intrinsics;
 	const float cellPixels = float(options.segmenter.gridStep * options.segmenter.gridStep);
 	const int stride = std::max(1, int(std::ceil(std::sqrt(r.cells * cellPixels / float(maxPoints)))));
 	const uint16_t *depth = ctx.frame->depthMm;
@@ -264,7 +264,7 @@ void FacePipeline::Impl::poseTrack(Track &t) noexcept
 		for (const auto &p : cloud)
 			c += p;
 		c /= float(cloud.size());
-		HeadPose pose;
+		FacePose pose;
 		pose.translationM = c - genericCentroid;
 		const float rejects[3] = {io.firstFrameRejectM, 0.5f * io.firstFrameRejectM, io.rejectDistanceM};
 		for (float rej : rejects)
@@ -283,7 +283,7 @@ void FacePipeline::Impl::poseTrack(Track &t) noexcept
 	collectCloud(t, io.maxDataPoints);
 	if (cloud.size() < 30)
 		return;
-	HeadPose pose = t.rawPose;
+	FacePose pose = t.rawPose;
 	const IcpResult r = alignIcp(cloud, t.reference, io.maxIterations, io.rejectDistanceM, io, &pose);
 	if (r.inliers < int(cloud.size()) / 3)
 		return; /* lost this frame: hold the pose */
@@ -343,7 +343,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 
 bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 {
-	const CameraIntrinsics &K = options.intrinsics;
+	const ColorIntrinsics &K = options.intrinsics;
 	const uint16_t *depth = ctx.frame->depthMm;
 	const int w = ctx.frame->width, h = ctx.frame->height, r = options.landmarkDepthRadius;
 	std::array<float, kLandmarkCount> z{};
@@ -388,17 +388,27 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 
 bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
 {
-	const CameraIntrinsics &K = options.intrinsics;
+	const ColorIntrinsics &K = options.intrinsics;
 	for (int i = 0; i < kLandmarkCount; ++i)
 		imagePoints.at<cv::Point2f>(i) = cv::Point2f(t.points[size_t(i)].x(), t.points[size_t(i)].y());
+	if (!t.pnpValid) {
+		/* Start in front of the camera: without a guess the DLT start may land on the point-mirrored
+		 * twin behind it (same projection, z < 0). */
+		t.rvec.setTo(0.0);
+		t.tvec.at<double>(0) = 0.0;
+		t.tvec.at<double>(1) = 0.0;
+		t.tvec.at<double>(2) = 0.7;
+	}
 	try {
-		if (!cv::solvePnP(objectPoints, imagePoints, cameraMatrix, cv::noArray(), t.rvec, t.tvec, t.pnpValid,
+		if (!cv::solvePnP(objectPoints, imagePoints, cameraMatrix, cv::noArray(), t.rvec, t.tvec, true,
 				  cv::SOLVEPNP_ITERATIVE))
 			return false;
 	} catch (const cv::Exception &) {
 		return false;
 	}
-	t.pnpValid = true;
+	t.pnpValid = t.tvec.at<double>(2) > 0.1;
+	if (!t.pnpValid)
+		return false;
 	cv::Mat Rcv;
 	cv::Rodrigues(t.rvec, Rcv);
 	/* OpenCV's camera has y down: flip y on both sides (F R F, F t). */
@@ -407,7 +417,7 @@ bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
 	for (int a = 0; a < 3; ++a)
 		for (int b = 0; b < 3; ++b)
 			R(a, b) = float(Rcv.at<double>(a, b));
-	HeadPose pose;
+	FacePose pose;
 	pose.rotation = F * R * F;
 	pose.translationM = F * Eigen::Vector3f(float(t.tvec.at<double>(0)), float(t.tvec.at<double>(1)),
 						float(t.tvec.at<double>(2)));
@@ -564,7 +574,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	const auto &face = genericFace68();
 	for (int i = 0; i < kLandmarkCount; ++i)
 		m.objectPoints.at<cv::Point3f>(i) = cv::Point3f(face[size_t(i)].x(), -face[size_t(i)].y(), face[size_t(i)].z());
-	const CameraIntrinsics &K = options.intrinsics;
+	const ColorIntrinsics &K = options.intrinsics;
 	m.cameraMatrix = (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
 	for (auto &t : m.tracks) {
 		t.expr.configure(options.expression);

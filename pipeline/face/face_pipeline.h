@@ -22,7 +22,7 @@ inline constexpr std::array<std::string_view, kFaceStageCount> kFaceStageNames =
 struct FacePipelineOptions {
 	int width = 640;
 	int height = 480;
-	CameraIntrinsics intrinsics;
+	ColorIntrinsics intrinsics;
 	SegmenterOptions segmenter;
 	IcpOptions icp;
 	ExpressionOptions expression;

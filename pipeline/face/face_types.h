@@ -11,7 +11,7 @@
 namespace facekiosk::pipeline {
 
 /** \brief Pinhole intrinsics of the colour camera (depth is registered to it). Kinect v1 colour defaults. */
-struct CameraIntrinsics {
+struct ColorIntrinsics {
 	float fx = 525.0f;
 	float fy = 525.0f;
 	float cx = 319.5f;
@@ -47,14 +47,14 @@ struct PixelRect {
  * the image's right, pitch > 0 lifts the nose, roll > 0 tips the top of the head towards the image's right;
  * rotation = Ry(-yaw) * Rx(pitch) * Rz(-roll) with the usual right-handed matrices.
  */
-struct HeadPose {
+struct FacePose {
 	Eigen::Matrix3f rotation = Eigen::Matrix3f::Identity();
 	Eigen::Vector3f translationM = Eigen::Vector3f::Zero();
 
 	float yawRad() const;
 	float pitchRad() const;
 	float rollRad() const;
-	static HeadPose fromEuler(float yawRad, float pitchRad, float rollRad, const Eigen::Vector3f &tM);
+	static FacePose fromEuler(float yawRad, float pitchRad, float rollRad, const Eigen::Vector3f &tM);
 };
 
 inline constexpr int kLandmarkCount = 68;
@@ -72,7 +72,7 @@ struct PersonResult {
 	bool selected = false;
 	bool degraded = false;     /* no usable depth: PnP pose from the 2D landmarks */
 	bool faceFound = false;    /* landmarks fitted this frame (else weights are held) */
-	HeadPose pose;
+	FacePose pose;
 	BlendshapeWeights weights{};
 	PixelRect headBox;
 };

@@ -14,13 +14,13 @@ Eigen::Matrix3f rotationFromEuler(float yaw, float pitch, float roll)
 }
 
 /* R = Ry(-yaw) Rx(pitch) Rz(-roll): R(1,2) = -sin(pitch), R(0,2) = -sin(yaw) cos(pitch), R(1,0) = -cos(pitch) sin(roll). */
-float HeadPose::pitchRad() const { return std::asin(std::clamp(-rotation(1, 2), -1.0f, 1.0f)); }
-float HeadPose::yawRad() const { return -std::atan2(rotation(0, 2), rotation(2, 2)); }
-float HeadPose::rollRad() const { return -std::atan2(rotation(1, 0), rotation(1, 1)); }
+float FacePose::pitchRad() const { return std::asin(std::clamp(-rotation(1, 2), -1.0f, 1.0f)); }
+float FacePose::yawRad() const { return -std::atan2(rotation(0, 2), rotation(2, 2)); }
+float FacePose::rollRad() const { return -std::atan2(rotation(1, 0), rotation(1, 1)); }
 
-HeadPose HeadPose::fromEuler(float yawRad, float pitchRad, float rollRad, const Eigen::Vector3f &tM)
+FacePose FacePose::fromEuler(float yawRad, float pitchRad, float rollRad, const Eigen::Vector3f &tM)
 {
-	HeadPose p;
+	FacePose p;
 	p.rotation = rotationFromEuler(yawRad, pitchRad, rollRad);
 	p.translationM = tM;
 	return p;

@@ -14,7 +14,7 @@ namespace facekiosk::pipeline {
  */
 const std::array<Eigen::Vector3f, kLandmarkCount> &genericFace68();
 
-/** \brief Euler helpers for HeadPose (see face_types.h for the convention). */
+/** \brief Euler helpers for FacePose (see face_types.h for the convention). */
 Eigen::Matrix3f rotationFromEuler(float yawRad, float pitchRad, float rollRad);
 
 } /* namespace facekiosk::pipeline */

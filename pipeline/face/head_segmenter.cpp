@@ -35,7 +35,7 @@ int HeadSegmenter::configure(int width, int height)
 	return 0;
 }
 
-int HeadSegmenter::segment(const uint16_t *depthMm, const CameraIntrinsics &K, std::span<HeadRegion> out) noexcept
+int HeadSegmenter::segment(const uint16_t *depthMm, const ColorIntrinsics &K, std::span<HeadRegion> out) noexcept
 {
 	if (!depthMm || gridW_ == 0)
 		return 0;

@@ -46,7 +46,7 @@ public:
 
 	[[nodiscard]] int configure(int width, int height);
 	/** \brief Find heads. \return the number written to `out` (largest heads first) */
-	int segment(const uint16_t *depthMm, const CameraIntrinsics &intrinsics, std::span<HeadRegion> out) noexcept;
+	int segment(const uint16_t *depthMm, const ColorIntrinsics &intrinsics, std::span<HeadRegion> out) noexcept;
 
 	/** \brief Whether pixel (u, v) belongs to region `r` of the last segment() call. */
 	bool contains(const HeadRegion &r, int u, int v) const

@@ -162,7 +162,7 @@ int forEachPair(std::span<const Eigen::Vector3f> data, const NearestReference &r
 
 /* Linearised point-to-plane: minimise sum(((I + [w]x) x_i + v - m_j) . n_j)^2 in the head frame. */
 IcpResult alignPointToPlane(std::span<const Eigen::Vector3f> data, const NearestReference &reference,
-			    int maxIterations, float reject2, const IcpOptions &options, HeadPose *pose) noexcept
+			    int maxIterations, float reject2, const IcpOptions &options, FacePose *pose) noexcept
 {
 	IcpResult result;
 	/* H: camera -> head, H = pose^-1 */
@@ -211,7 +211,7 @@ IcpResult alignPointToPlane(std::span<const Eigen::Vector3f> data, const Nearest
 } /* namespace */
 
 IcpResult alignIcp(std::span<const Eigen::Vector3f> data, const NearestReference &reference, int maxIterations,
-		   float rejectDistanceM, const IcpOptions &options, HeadPose *pose) noexcept
+		   float rejectDistanceM, const IcpOptions &options, FacePose *pose) noexcept
 {
 	IcpResult result;
 	if (data.empty() || reference.empty())

@@ -72,7 +72,7 @@ struct IcpResult {
  * with camera = pose * reference. `data` are camera-frame points; `pose` is the warm start and the result.
  */
 IcpResult alignIcp(std::span<const Eigen::Vector3f> data, const NearestReference &reference, int maxIterations,
-		   float rejectDistanceM, const IcpOptions &options, HeadPose *pose) noexcept;
+		   float rejectDistanceM, const IcpOptions &options, FacePose *pose) noexcept;
 
 /**
  * \brief A generic head (frontal half, head frame, metres), generated: an ellipsoid with a nose, brow ridge

@@ -3,3 +3,10 @@
 facekiosk_add_test(test-face-stages SOURCES test_face_stages.cpp LIBS facekiosk_pipeline LABELS unit)
 facekiosk_add_test(test-face-pipeline SOURCES test_face_pipeline.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
 	LABELS unit)
+facekiosk_add_test(test-face-landmarks-menpo SOURCES test_landmarks_menpo.cpp
+	LIBS facekiosk_pipeline opencv_imgcodecs LABELS accuracy)
+facekiosk_add_test(test-face-analyze-video SOURCES test_analyze_video.cpp LIBS facekiosk_pipeline LABELS accuracy)
+if(TARGET facekiosk)
+	add_dependencies(test-face-analyze-video facekiosk)
+endif()
+facekiosk_add_benchmark(facekiosk-bench-face SOURCES bench_face_pipeline.cpp LIBS facekiosk_pipeline opencv_imgcodecs)

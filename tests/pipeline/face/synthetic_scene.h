@@ -11,17 +11,17 @@
 
 namespace facekiosk::test {
 
-using pipeline::CameraIntrinsics;
-using pipeline::HeadPose;
+using pipeline::ColorIntrinsics;
+using pipeline::FacePose;
 
 struct SceneHead {
-	HeadPose pose;
+	FacePose pose;
 	bool visible = true;
 	bool torso = false;
 };
 
 /* Ellipsoid head (head frame centre (0, 0.015, 0), semi-axes 7.8 x 11.5 x 10.5 cm) plus an optional torso. */
-inline void renderDepth(const std::vector<SceneHead> &heads, const CameraIntrinsics &K, int w, int h,
+inline void renderDepth(const std::vector<SceneHead> &heads, const ColorIntrinsics &K, int w, int h,
 			uint16_t wallMm, std::vector<uint16_t> *depth)
 {
 	depth->assign(size_t(w) * h, wallMm);
@@ -59,7 +59,7 @@ inline void renderDepth(const std::vector<SceneHead> &heads, const CameraIntrins
 	}
 }
 
-inline Eigen::Vector2f project(const Eigen::Vector3f &p, const CameraIntrinsics &K)
+inline Eigen::Vector2f project(const Eigen::Vector3f &p, const ColorIntrinsics &K)
 {
 	return {K.fx * p.x() / p.z() + K.cx, -K.fy * p.y() / p.z() + K.cy};
 }
@@ -68,7 +68,7 @@ inline Eigen::Vector2f project(const Eigen::Vector3f &p, const CameraIntrinsics 
 class TruthDetector final : public pipeline::LandmarkDetector
 {
 public:
-	TruthDetector(const CameraIntrinsics &K, const std::vector<SceneHead> *heads) : K_(K), heads_(heads) {}
+	TruthDetector(const ColorIntrinsics &K, const std::vector<SceneHead> *heads) : K_(K), heads_(heads) {}
 	std::string_view name() const override { return "truth"; }
 	float mouthOpenM = 0.0f;
 
@@ -128,7 +128,7 @@ private:
 		return {int(x0), int(y0), int(x1), int(y1)};
 	}
 
-	CameraIntrinsics K_;
+	ColorIntrinsics K_;
 	const std::vector<SceneHead> *heads_;
 };
 

@@ -28,7 +28,7 @@ public:
 	}
 	const FaceResult &step(bool withDepth = true)
 	{
-		facekiosk::test::renderDepth(heads_, CameraIntrinsics{}, 640, 480, 2600, &depth_);
+		facekiosk::test::renderDepth(heads_, ColorIntrinsics{}, 640, 480, 2600, &depth_);
 		FaceFrame f;
 		f.rgb = rgb_.data();
 		f.depthMm = withDepth ? depth_.data() : nullptr;
@@ -36,7 +36,7 @@ public:
 		return pipeline_->process(f);
 	}
 	/* For the allocation test: render outside the counted region. */
-	void render() { facekiosk::test::renderDepth(heads_, CameraIntrinsics{}, 640, 480, 2600, &depth_); }
+	void render() { facekiosk::test::renderDepth(heads_, ColorIntrinsics{}, 640, 480, 2600, &depth_); }
 	const FaceResult &processOnly()
 	{
 		FaceFrame f;
@@ -67,7 +67,7 @@ const PersonResult *person(const FaceResult &r, int id)
 
 TEST(FacePipeline, TwoPeopleStableIdsAndSelection)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {FacePose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult *r = nullptr;
 	for (int i = 0; i < 10; ++i)
@@ -105,7 +105,7 @@ TEST(FacePipeline, TwoPeopleStableIdsAndSelection)
 
 TEST(FacePipeline, ShortOcclusionKeepsTheIdLongAbsenceDoesNot)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.0f, 1.0f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {FacePose::fromEuler(0, 0, 0, {0.25f, 0.0f, 1.0f})}});
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult *r = nullptr;
 	for (int i = 0; i < 5; ++i)
@@ -130,19 +130,19 @@ TEST(FacePipeline, ShortOcclusionKeepsTheIdLongAbsenceDoesNot)
 
 TEST(FacePipeline, PoseFollowsAHeadTurn)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult *r = &s.step();
 	ASSERT_EQ(r->personCount, 1);
-	const HeadPose start = r->people[0].pose;
+	const FacePose start = r->people[0].pose;
 	for (int i = 1; i <= 20; ++i) { /* 20 degrees of yaw, 3 cm sideways over 20 frames */
-		s.heads_[0].pose = HeadPose::fromEuler(float(i) * kDeg, 0, 0, {0.0015f * i, 0.0f, 0.9f});
+		s.heads_[0].pose = FacePose::fromEuler(float(i) * kDeg, 0, 0, {0.0015f * i, 0.0f, 0.9f});
 		r = &s.step();
 	}
 	for (int i = 0; i < 10; ++i) /* hold still: the smoothing settles */
 		r = &s.step();
 	ASSERT_EQ(r->personCount, 1);
-	const HeadPose &end = r->people[0].pose;
+	const FacePose &end = r->people[0].pose;
 	EXPECT_NEAR((end.yawRad() - start.yawRad()) / kDeg, 20.0f, 2.0f);
 	/* The generic head fits this ellipsoid with its origin ~2 cm off the true rotation centre, which a
 	 * 20 degree turn shows as ~7 mm of sideways error; the ICT-rendered scenarios measure the real error. */
@@ -152,7 +152,7 @@ TEST(FacePipeline, PoseFollowsAHeadTurn)
 
 TEST(FacePipeline, JawOpenFromLandmarks)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}});
 	ASSERT_TRUE(s.pipeline_);
 	const size_t jaw = *blendshapeIndex("jawOpen");
 	const FaceResult *r = nullptr;
@@ -170,7 +170,7 @@ TEST(FacePipeline, JawOpenFromLandmarks)
 
 TEST(FacePipeline, RgbOnlyFallbackIsDegradedWithAPnpPose)
 {
-	const HeadPose truth = HeadPose::fromEuler(10 * kDeg, -5 * kDeg, 0, {0.05f, 0.02f, 0.8f});
+	const FacePose truth = FacePose::fromEuler(10 * kDeg, -5 * kDeg, 0, {0.05f, 0.02f, 0.8f});
 	Scene s({{truth}});
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult *r = nullptr;
@@ -187,13 +187,13 @@ TEST(FacePipeline, RgbOnlyFallbackIsDegradedWithAPnpPose)
 
 TEST(FacePipeline, NoAllocationPerFrameInSteadyState)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {HeadPose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.8f})}, {FacePose::fromEuler(0, 0, 0, {0.25f, 0.02f, 1.2f})}});
 	ASSERT_TRUE(s.pipeline_);
 	for (int i = 0; i < 40; ++i)
 		s.step();
 	uint64_t allocations = 0;
 	for (int i = 0; i < 30; ++i) {
-		s.heads_[0].pose = HeadPose::fromEuler(0.01f * i, 0, 0, {-0.2f + 0.001f * i, 0.0f, 0.8f});
+		s.heads_[0].pose = FacePose::fromEuler(0.01f * i, 0, 0, {-0.2f + 0.001f * i, 0.0f, 0.8f});
 		s.render();
 		facekiosk::test::AllocCounter counter;
 		const FaceResult &r = s.processOnly();
@@ -205,7 +205,7 @@ TEST(FacePipeline, NoAllocationPerFrameInSteadyState)
 
 TEST(FacePipeline, StageTimingsAreReported)
 {
-	Scene s({{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult &r = s.step();
 	double sum = 0.0;

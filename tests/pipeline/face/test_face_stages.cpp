@@ -30,9 +30,9 @@ float angleBetweenDeg(const Eigen::Matrix3f &a, const Eigen::Matrix3f &b)
 
 TEST(HeadSegmenter, TwoHeadsInFrontOfAWall)
 {
-	const CameraIntrinsics K;
-	std::vector<SceneHead> heads = {{HeadPose::fromEuler(0, 0, 0, {-0.25f, 0.0f, 0.9f})},
-					{HeadPose::fromEuler(0.2f, 0, 0, {0.3f, 0.05f, 1.3f})}};
+	const ColorIntrinsics K;
+	std::vector<SceneHead> heads = {{FacePose::fromEuler(0, 0, 0, {-0.25f, 0.0f, 0.9f})},
+					{FacePose::fromEuler(0.2f, 0, 0, {0.3f, 0.05f, 1.3f})}};
 	std::vector<uint16_t> depth;
 	facekiosk::test::renderDepth(heads, K, 640, 480, 2600, &depth);
 	HeadSegmenter seg;
@@ -55,8 +55,8 @@ TEST(HeadSegmenter, TwoHeadsInFrontOfAWall)
 
 TEST(HeadSegmenter, HeadIsCutFromTheTorso)
 {
-	const CameraIntrinsics K;
-	std::vector<SceneHead> heads = {{HeadPose::fromEuler(0, 0, 0, {0.0f, 0.05f, 1.0f}), true, true}};
+	const ColorIntrinsics K;
+	std::vector<SceneHead> heads = {{FacePose::fromEuler(0, 0, 0, {0.0f, 0.05f, 1.0f}), true, true}};
 	std::vector<uint16_t> depth;
 	facekiosk::test::renderDepth(heads, K, 640, 480, 0, &depth);
 	HeadSegmenter seg;
@@ -75,7 +75,7 @@ TEST(HeadSegmenter, NoDepthNoHeads)
 	HeadSegmenter seg;
 	ASSERT_EQ(seg.configure(640, 480), 0);
 	std::array<HeadRegion, 4> out;
-	EXPECT_EQ(seg.segment(depth.data(), CameraIntrinsics{}, out), 0);
+	EXPECT_EQ(seg.segment(depth.data(), ColorIntrinsics{}, out), 0);
 }
 
 /* (use the grid, point-to-plane) */
@@ -91,14 +91,14 @@ TEST_P(IcpTest, RecoversAKnownPose)
 	const std::vector<Eigen::Vector3f> model = makeGenericHeadModel(0.003f);
 	NearestReference ref;
 	ASSERT_EQ(ref.build(model, o), 0);
-	const HeadPose truth = HeadPose::fromEuler(8 * kDeg, -5 * kDeg, 3 * kDeg, {0.02f, -0.01f, 0.9f});
+	const FacePose truth = FacePose::fromEuler(8 * kDeg, -5 * kDeg, 3 * kDeg, {0.02f, -0.01f, 0.9f});
 	std::mt19937 rng(1);
 	std::normal_distribution<float> noise(0.0f, 0.001f);
 	std::vector<Eigen::Vector3f> data;
 	for (size_t i = 0; i < model.size(); i += 7)
 		data.push_back(truth.rotation * model[i] + truth.translationM +
 			       Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
-	HeadPose pose; /* warm start: the previous frame, a few degrees and a centimetre away */
+	FacePose pose; /* warm start: the previous frame, a few degrees and a centimetre away */
 	pose.rotation = Eigen::Matrix3f::Identity();
 	pose.translationM = truth.translationM + Eigen::Vector3f(0.01f, 0.005f, -0.005f);
 	const IcpResult r = alignIcp(data, ref, o.pointToPlane ? 15 : 200, 0.03f, o, &pose);
@@ -113,19 +113,19 @@ TEST_P(IcpTest, RecoversAKnownPose)
 INSTANTIATE_TEST_SUITE_P(GridAndFlann, IcpTest,
 			 ::testing::Values(std::make_tuple(true, true), std::make_tuple(false, true), std::make_tuple(true, false)));
 
-TEST(HeadPose, EulerRoundTripAndConvention)
+TEST(FacePose, EulerRoundTripAndConvention)
 {
-	const HeadPose p = HeadPose::fromEuler(0.3f, -0.2f, 0.1f, {0, 0, 1});
+	const FacePose p = FacePose::fromEuler(0.3f, -0.2f, 0.1f, {0, 0, 1});
 	EXPECT_NEAR(p.yawRad(), 0.3f, 1e-5f);
 	EXPECT_NEAR(p.pitchRad(), -0.2f, 1e-5f);
 	EXPECT_NEAR(p.rollRad(), 0.1f, 1e-5f);
 	/* yaw > 0 turns the nose (head -z) towards the image's right (+x) */
-	const Eigen::Vector3f nose = HeadPose::fromEuler(0.3f, 0, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1);
+	const Eigen::Vector3f nose = FacePose::fromEuler(0.3f, 0, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1);
 	EXPECT_GT(nose.x(), 0.2f);
 	/* pitch > 0 lifts the nose */
-	EXPECT_GT((HeadPose::fromEuler(0, 0.3f, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1)).y(), 0.2f);
+	EXPECT_GT((FacePose::fromEuler(0, 0.3f, 0, {0, 0, 1}).rotation * Eigen::Vector3f(0, 0, -1)).y(), 0.2f);
 	/* roll > 0 tips the top of the head towards the image's right */
-	EXPECT_GT((HeadPose::fromEuler(0, 0, 0.3f, {0, 0, 1}).rotation * Eigen::Vector3f(0, 1, 0)).x(), 0.2f);
+	EXPECT_GT((FacePose::fromEuler(0, 0, 0.3f, {0, 0, 1}).rotation * Eigen::Vector3f(0, 1, 0)).x(), 0.2f);
 }
 
 TEST(SampleSet, WeightFromEquations4And5)
