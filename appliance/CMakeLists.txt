@@ -18,7 +18,7 @@ target_link_libraries(facekiosk_appliance_core PUBLIC facekiosk_build_flags spdl
 	PRIVATE ${OpenCV_LIBS} SDL2::SDL2 PkgConfig::LIBDRM)
 target_include_directories(facekiosk_appliance_core PRIVATE ${TOMLPP_INCLUDE_DIR})
 
-add_library(facekiosk_appliance STATIC daemon.cpp)
+add_library(facekiosk_appliance STATIC daemon.cpp wiring_pipeline.cpp wiring_kinect.cpp)
 add_library(facekiosk::appliance ALIAS facekiosk_appliance)
 target_link_libraries(facekiosk_appliance PUBLIC facekiosk_build_flags facekiosk_appliance_core facekiosk_driver
 	facekiosk_pipeline spdlog::spdlog CLI11::CLI11)

@@ -190,12 +190,13 @@ int App::run()
 	sev.data.fd = signalFd_;
 	(void)epoll_ctl(epollFd_, EPOLL_CTL_ADD, signalFd_, &sev);
 
-	startNs_ = nowNs();
 	processStarts_ = previousProcessStarts(config_.metrics.textfile) + 1;
-	lastMetricsNs_ = startNs_;
-	nextMetricsNs_ = startNs_ + int64_t(config_.metrics.intervalS) * 1000 * kMs;
+	lastMetricsNs_ = nowNs();
+	nextMetricsNs_ = lastMetricsNs_ + int64_t(config_.metrics.intervalS) * 1000 * kMs;
 	notifier_.status("starting");
 
+	/* The main thread sends the watchdog pings: under load it must not fall behind the frame path. */
+	setRealtime(config_.runtime.realtimePriority, "main");
 	running_.store(true);
 	pipelineThread_ = std::thread([this] { pipelineThread(); });
 	renderThread_ = std::thread([this] { renderThread(); });
@@ -205,6 +206,8 @@ int App::run()
 		stopThreads();
 		return 1;
 	}
+	/* runtime.duration_s counts from here: building GL avatars in configure() can take seconds. */
+	startNs_ = nowNs();
 
 	itimerspec its{};
 	its.it_interval.tv_nsec = kTickNs;
@@ -357,7 +360,9 @@ void App::updateWatchdog(int64_t nowNs)
 	uint64_t usec = notifier_.watchdogUsec();
 	if (!usec || nowNs < nextWatchdogNs_)
 		return;
-	nextWatchdogNs_ = nowNs + static_cast<int64_t>(usec) * 1000 / 2;
+	/* Checked every quarter period (systemd suggests pinging at half): one late frame on a loaded box
+	 * then costs a quarter period, not a whole missed ping. */
+	nextWatchdogNs_ = nowNs + static_cast<int64_t>(usec) * 1000 / 4;
 	/* STYLE E5: ping only when frames completed since the last ping, or while the retry loop runs. A
 	 * stalled pipeline, renderer or USB thread therefore lets systemd's watchdog fire. */
 	uint64_t done = completedFrames_.load();

@@ -8,6 +8,7 @@
 #include "appliance/app.h"
 #include "appliance/log.h"
 #include "appliance/synthetic.h"
+#include "appliance/wiring.h"
 
 namespace facekiosk::appliance {
 
@@ -34,15 +35,13 @@ int displayOverrides(const std::string &spec, std::vector<std::string> *override
 int buildComponents(const Config &config, Components *c)
 {
 	if (config.camera.source == "synthetic") {
-		c->source = std::make_unique<SyntheticFrameSource>(30);
+		c->source = std::make_unique<SyntheticFrameSource>(30, config.runtime.realtimePriority);
 		c->expression = std::make_unique<SyntheticExpressionSource>();
 	} else {
-		/* The Kinect driver and the vision pipeline are wired here once their interfaces land
-		 * (docs/operator.md, "What this build contains"). */
-		log().error("camera.source: \"kinect\" is not available in this build yet; use \"synthetic\"");
-		return -ENOTSUP;
+		c->source = createKinectFrameSource(config);
+		c->expression = createFaceExpressionSource(config);
 	}
-	c->avatar = std::make_unique<BuiltinAvatarView>(config.avatar.names);
+	c->avatar = createAvatarView(config);
 	c->display = createDisplay(config);
 	if (!c->display)
 		return -ENODEV;
@@ -117,7 +116,8 @@ int runDaemon(int argc, char **argv)
 
 	Config config;
 	std::string error;
-	if (loadConfig(configPath, configOpt->count() > 0, overrides, &config, &error) < 0) {
+	const std::vector<std::string> embedded = embeddedAvatarNames();
+	if (loadConfig(configPath, configOpt->count() > 0, overrides, &config, &error, embedded) < 0) {
 		std::fprintf(stderr, "facekioskd: %s\n", error.c_str());
 		return 2;
 	}

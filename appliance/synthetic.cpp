@@ -4,6 +4,8 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <pthread.h>
+#include <sched.h>
 
 #include "appliance/canvas.h"
 
@@ -73,6 +75,11 @@ void SyntheticFrameSource::stop()
 
 void SyntheticFrameSource::run(Mailbox<SensorFrame> *out, SourceEvents *events)
 {
+	if (realtimePriority_ > 0) {
+		sched_param sp{};
+		sp.sched_priority = realtimePriority_;
+		(void)pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); /* best effort, as for the real USB thread */
+	}
 	using Clock = std::chrono::steady_clock;
 	auto period = std::chrono::nanoseconds(1000000000LL / fps_);
 	auto next = Clock::now() + period;

@@ -26,7 +26,8 @@ pipeline::BlendshapeWeights syntheticTruth(uint64_t sequence, int person);
 class SyntheticFrameSource : public FrameSource
 {
 public:
-	explicit SyntheticFrameSource(int fps = 30) : fps_(fps) {}
+	/** \param realtimePriority SCHED_FIFO priority of its thread (the USB thread's stand-in), 0: normal */
+	explicit SyntheticFrameSource(int fps = 30, int realtimePriority = 0) : fps_(fps), realtimePriority_(realtimePriority) {}
 	~SyntheticFrameSource() override;
 
 	std::string_view name() const override { return "synthetic"; }
@@ -53,6 +54,7 @@ public:
 private:
 	void run(Mailbox<SensorFrame> *out, SourceEvents *events);
 	int fps_;
+	int realtimePriority_;
 	std::thread thread_;
 	std::atomic<bool> running_{false};
 	std::atomic<bool> plugged_{true};

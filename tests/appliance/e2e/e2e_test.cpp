@@ -73,7 +73,7 @@ TEST(ApplianceEndToEnd, Scenario)
 
 	ButtonLineNames names{config.buttons.nextPerson, config.buttons.previousPerson, config.buttons.nextAvatar,
 			      config.buttons.restartLearning};
-	auto source = std::make_unique<SyntheticFrameSource>(30);
+	auto source = std::make_unique<SyntheticFrameSource>(30, config.runtime.realtimePriority);
 	auto expression = std::make_unique<SyntheticExpressionSource>();
 	auto buttons = FakeLineSource::create(names);
 	ASSERT_TRUE(buttons);
@@ -208,18 +208,22 @@ TEST(ApplianceEndToEnd, Scenario)
 	auto ready = notify.times("READY=1");
 	ASSERT_EQ(ready.size(), 1u);
 	auto pings = notify.times("WATCHDOG=1");
-	double maxGapMs = 0;
+	double maxGapMs = 0, maxGapAtS = 0;
 	int stalledPings = 0, pingsAfter = 0;
 	for (std::size_t i = 0; i < pings.size(); ++i) {
-		if (i && pings[i] < stallAt)
-			maxGapMs = std::max(maxGapMs, double(pings[i] - pings[i - 1]) * 1e-6);
+		if (i && pings[i] < stallAt && double(pings[i] - pings[i - 1]) * 1e-6 > maxGapMs) {
+			maxGapMs = double(pings[i] - pings[i - 1]) * 1e-6;
+			maxGapAtS = double(pings[i - 1] - steadyStart) * 1e-9;
+		}
 		/* One ping may still be due from frames completed just before the stall. */
 		if (pings[i] > stallAt + kWatchdogUsec * 1000 / 2 + 50000000 && pings[i] < unstallAt)
 			stalledPings++;
 		pingsAfter += pings[i] > unstallAt + 200000000;
 	}
-	std::printf("WATCHDOG=1: %zu pings, max gap %.0f ms (limit %lld ms), %d while stalled, %d after\n",
-		    pings.size(), maxGapMs, static_cast<long long>(kWatchdogUsec / 1000), stalledPings, pingsAfter);
+	std::printf("WATCHDOG=1: %zu pings, max gap %.0f ms at +%.2f s (limit %lld ms; unplug +%.2f s, replug +%.2f s), "
+		    "%d while stalled, %d after\n",
+		    pings.size(), maxGapMs, maxGapAtS, static_cast<long long>(kWatchdogUsec / 1000),
+		    double(unplugAt - steadyStart) * 1e-9, double(replugAt - steadyStart) * 1e-9, stalledPings, pingsAfter);
 	EXPECT_GT(pings.size(), size_t(2 * steadyS));
 	EXPECT_LT(maxGapMs, kWatchdogUsec / 1000.0);
 	EXPECT_EQ(stalledPings, 0);
