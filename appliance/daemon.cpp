@@ -94,7 +94,9 @@ int runDaemon(int argc, char **argv)
 	if (demoMode) {
 		if (demo.empty())
 			demo = "facekiosk-demo.avi";
-		overrides = {"camera.source=synthetic", "buttons.backend=none", "metrics.textfile=", "runtime.duration_s=10"};
+		/* The embedded default: the synthetic camera (no hardware), the default GL avatar "ada". */
+		overrides = {"camera.source=synthetic", "buttons.backend=none", "metrics.textfile=", "runtime.duration_s=10",
+			     "avatar.names=ada,pip,builtin", "avatar.initial=ada"};
 		bool desktop = std::getenv("DISPLAY") || std::getenv("WAYLAND_DISPLAY");
 		if (desktop)
 			overrides.push_back("display.backend=window");
