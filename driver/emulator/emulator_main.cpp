@@ -208,6 +208,13 @@ int main(int argc, char **argv)
 		}
 		std::string value = lib + (preload && *preload ? std::string(":") + preload : std::string());
 		::setenv("LD_PRELOAD", value.c_str(), 1);
+#if defined(__SANITIZE_ADDRESS__)
+		/* The preload now comes before the ASan runtime, which ASan refuses unless told. */
+		const char *asan = std::getenv("ASAN_OPTIONS");
+		std::string options = std::string(asan && *asan ? asan : "") + (asan && *asan ? ":" : "") +
+				      "verify_asan_link_order=0";
+		::setenv("ASAN_OPTIONS", options.c_str(), 1);
+#endif
 		::execv("/proc/self/exe", argv);
 		std::fprintf(stderr, "facekiosk-emulator: cannot re-exec under the umockdev preload: %s\n",
 			     std::strerror(errno));

@@ -1,8 +1,8 @@
 /*
  * A plain libfreenect client (Debian's libfreenect 0.5.3) for the interop tests:
  *   facekiosk-interop-freenect-client OUTDIR NFRAMES bayer|rgb
- * streams FREENECT_DEPTH_11BIT and FREENECT_VIDEO_BAYER (or RGB) from device 0 until NFRAMES of each
- * arrived, dumping every frame as OUTDIR/d-<timestamp>.bin and OUTDIR/v-<timestamp>.bin, reads the tilt
+ * streams FREENECT_DEPTH_11BIT and FREENECT_VIDEO_BAYER (or RGB) from device 0 until NFRAMES frames
+ * with distinct timestamps of each arrived, dumping every frame as OUTDIR/d-<timestamp>.bin and OUTDIR/v-<timestamp>.bin, reads the tilt
  * state and sets the LED once. Exit 0 when NFRAMES of each arrived, 1 otherwise (after 60 s at most).
  */
 #include <libfreenect.h>
@@ -12,7 +12,20 @@
 #include <time.h>
 
 static const char *outDir;
-static int depthFrames, videoFrames;
+static int depthFrames, videoFrames; /* distinct timestamps */
+static uint32_t seen[2][4096];
+
+/* \return 1 when `ts` is new for the stream */
+static int firstTime(int stream, int count, uint32_t ts)
+{
+	for (int i = 0; i < count; i++) {
+		if (seen[stream][i] == ts)
+			return 0;
+	}
+	if (count < 4096)
+		seen[stream][count] = ts;
+	return 1;
+}
 static int depthBytes, videoBytes;
 
 static void dump(char type, const void *data, int size, uint32_t timestamp)
@@ -31,14 +44,14 @@ static void onDepth(freenect_device *dev, void *data, uint32_t timestamp)
 {
 	(void)dev;
 	dump('d', data, depthBytes, timestamp);
-	depthFrames++;
+	depthFrames += firstTime(0, depthFrames, timestamp);
 }
 
 static void onVideo(freenect_device *dev, void *data, uint32_t timestamp)
 {
 	(void)dev;
 	dump('v', data, videoBytes, timestamp);
-	videoFrames++;
+	videoFrames += firstTime(1, videoFrames, timestamp);
 }
 
 int main(int argc, char **argv)

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 #include <spawn.h>
 #include <string>
 #include <sys/wait.h>
@@ -142,6 +143,20 @@ size_t countFiles(const std::filesystem::path &dir, char type)
 	return n;
 }
 
+/* Distinct 60 MHz timestamps among fakenect sample files <type>-<wallclock>-<timestamp>.<ext>. */
+size_t countTimestamps(const std::filesystem::path &dir, char type)
+{
+	std::set<std::string> ts;
+	std::error_code ec;
+	for (const auto &e : std::filesystem::directory_iterator(dir, ec)) {
+		std::string name = e.path().filename().string();
+		size_t dash = name.rfind('-'), dot = name.rfind('.');
+		if (name[0] == type && dash != std::string::npos && dot > dash)
+			ts.insert(name.substr(dash + 1, dot - dash - 1));
+	}
+	return ts.size();
+}
+
 /* The dumps of facekiosk-interop-freenect-client: c-<timestamp>.bin. */
 void expectClientFrames(const std::filesystem::path &out, const Recording &rec, bool bayer)
 {
@@ -164,7 +179,9 @@ TEST(Interop, LibfreenectStreamsTheEmulatedRecordingByteIdentically)
 	auto tmp = test::makeTempDir("interop");
 	Recording rec = makeRecording(tmp / "rec");
 	std::filesystem::create_directories(tmp / "out");
-	pid_t pid = spawn({EMULATOR, "--recording", (tmp / "rec").string(), "--", FREENECT_CLIENT,
+	/* Looping, so that a frame libfreenect drops (it ignores everything before it marks a stream running,
+	 * which a loaded machine can delay) comes round again; every frame received is checked. */
+	pid_t pid = spawn({EMULATOR, "--recording", (tmp / "rec").string(), "--loop", "--", FREENECT_CLIENT,
 			   (tmp / "out").string(), std::to_string(kFrames), "bayer"});
 	ASSERT_EQ(wait(pid, std::chrono::seconds(120)), 0);
 	expectClientFrames(tmp / "out", rec, true);
@@ -175,9 +192,10 @@ TEST(Interop, FakenectRecordOfTheEmulatorReadsBackAsServed)
 	auto tmp = test::makeTempDir("interop");
 	Recording rec = makeRecording(tmp / "rec");
 	const auto out = tmp / "recorded";
-	pid_t pid = spawn({EMULATOR, "--recording", (tmp / "rec").string(), "--", "fakenect-record", out.string()});
+	pid_t pid = spawn({EMULATOR, "--recording", (tmp / "rec").string(), "--loop", "--", "fakenect-record",
+			   out.string()});
 	auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-	while ((countFiles(out, 'd') < size_t(kFrames) || countFiles(out, 'r') < size_t(kFrames)) &&
+	while ((countTimestamps(out, 'd') < size_t(kFrames) || countTimestamps(out, 'r') < size_t(kFrames)) &&
 	       std::chrono::steady_clock::now() < deadline)
 		std::this_thread::sleep_for(std::chrono::milliseconds(50));
 	std::this_thread::sleep_for(std::chrono::milliseconds(300)); /* let the last file be closed */
@@ -188,20 +206,21 @@ TEST(Interop, FakenectRecordOfTheEmulatorReadsBackAsServed)
 	ASSERT_TRUE(reader);
 	std::vector<uint16_t> depth(kFramePixels);
 	std::vector<uint8_t> rgb(kFramePixels * 3);
-	size_t depthSeen = 0, rgbSeen = 0, accelSeen = 0;
+	std::set<uint32_t> depthSeen, rgbSeen;
+	size_t accelSeen = 0;
 	for (const RecordingEntry &e : reader->entries()) {
 		if (e.type == SampleType::Depth) {
 			ASSERT_EQ(reader->readDepth(e, depth), 0);
 			ASSERT_TRUE(rec.depth.count(e.timestamp60MHz)) << "unknown depth timestamp " << e.timestamp60MHz;
 			EXPECT_TRUE(depth == rec.depth.at(e.timestamp60MHz)) << e.fileName;
-			depthSeen++;
+			depthSeen.insert(e.timestamp60MHz);
 		} else if (e.type == SampleType::Rgb) {
 			ASSERT_EQ(reader->readRgb(e, rgb), 0);
 			ASSERT_TRUE(rec.rgb.count(e.timestamp60MHz)) << "unknown rgb timestamp " << e.timestamp60MHz;
 			/* fakenect-record stores libfreenect's demosaic of what we served; its colour sites hold
 			 * the served Bayer values unchanged. */
 			EXPECT_TRUE(mosaic(rgb) == mosaic(rec.rgb.at(e.timestamp60MHz))) << e.fileName;
-			rgbSeen++;
+			rgbSeen.insert(e.timestamp60MHz);
 		} else {
 			AccelSample a;
 			ASSERT_EQ(reader->readAccel(e, &a), 0);
@@ -210,8 +229,8 @@ TEST(Interop, FakenectRecordOfTheEmulatorReadsBackAsServed)
 			accelSeen++;
 		}
 	}
-	EXPECT_EQ(depthSeen, size_t(kFrames));
-	EXPECT_EQ(rgbSeen, size_t(kFrames));
+	EXPECT_EQ(depthSeen.size(), size_t(kFrames)); /* every recorded frame, each byte-identical */
+	EXPECT_EQ(rgbSeen.size(), size_t(kFrames));
 	EXPECT_GT(accelSeen, 0u);
 }
 
