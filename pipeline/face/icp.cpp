@@ -259,7 +259,7 @@ IcpResult alignIcp(std::span<const Eigen::Vector3f> data, const NearestReference
 	return result;
 }
 
-std::vector<Eigen::Vector3f> makeGenericHeadModel(float spacingM)
+std::vector<Eigen::Vector3f> makeGenericHeadModel(float spacingM, float pitchCorrectionRad)
 {
 	/* Semi-axes and centre of the skull ellipsoid, chosen to match an adult head (ICT-FaceKit scale). */
 	constexpr float ax = 0.078f, ay = 0.115f, az = 0.112f, cy = 0.015f;
@@ -282,6 +282,11 @@ std::vector<Eigen::Vector3f> makeGenericHeadModel(float spacingM)
 			pts.emplace_back(x, y, z);
 		}
 	}
+	/* The ellipsoid's profile is tilted against a real head: fitted to ICT-FaceKit renders (the expressions
+	 * scenario, docs/pipeline.md) the bare model read a constant -13.7 degrees of pitch. */
+	const Eigen::Matrix3f tilt = Eigen::AngleAxisf(pitchCorrectionRad, Eigen::Vector3f::UnitX()).toRotationMatrix();
+	for (auto &p : pts)
+		p = tilt * p;
 	return pts;
 }
 

@@ -79,6 +79,6 @@ IcpResult alignIcp(std::span<const Eigen::Vector3f> data, const NearestReference
  * and eye sockets. Its origin and axes follow the ICT-FaceKit head (z negated): the nose tip is at about
  * (0, 0.004, -0.13). Used to initialise the pose of a new person.
  */
-std::vector<Eigen::Vector3f> makeGenericHeadModel(float spacingM = 0.004f);
+std::vector<Eigen::Vector3f> makeGenericHeadModel(float spacingM = 0.004f, float pitchCorrectionRad = -0.239f);
 
 } /* namespace facekiosk::pipeline */

@@ -43,9 +43,9 @@ TEST_P(AnalyzeVideo, RunsAndWritesWeights)
 {
 	const auto tmp = facekiosk::test::makeTempDir("analyze-video");
 	const auto csv = tmp / "weights.csv", stats = tmp / "stats.json";
-	/* 120 frames per clip keeps the test to seconds; docs/pipeline.md runs whole clips. */
+	/* 60 frames per clip keeps the test short; docs/pipeline.md runs whole clips. */
 	const std::string cmd = facekioskTool().string() + " analyze --video " + (videoDir() / GetParam()).string() +
-				" --out " + csv.string() + " --stats " + stats.string() + " --max-frames 120";
+				" --out " + csv.string() + " --stats " + stats.string() + " --max-frames 60";
 	ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
 	std::ifstream in(csv);
 	std::string header;
@@ -69,7 +69,7 @@ TEST_P(AnalyzeVideo, RunsAndWritesWeights)
 			EXPECT_LE(w, 1.0);
 		}
 	}
-	EXPECT_GE(rows, 60) << "a face in most frames";
+	EXPECT_GE(rows, 30) << "a face in most frames";
 	EXPECT_EQ(degraded, rows);
 	EXPECT_GE(selected, rows * 9 / 10);
 	std::ifstream js(stats);

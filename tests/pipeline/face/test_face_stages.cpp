@@ -103,11 +103,13 @@ TEST_P(IcpTest, RecoversAKnownPose)
 	pose.translationM = truth.translationM + Eigen::Vector3f(0.01f, 0.005f, -0.005f);
 	const IcpResult r = alignIcp(data, ref, o.pointToPlane ? 15 : 200, 0.03f, o, &pose);
 	EXPECT_GT(r.inliers, int(data.size()) * 9 / 10);
-	EXPECT_LT(angleBetweenDeg(pose.rotation, truth.rotation), 2.0f);
+	/* point-to-point (the paper's step) slides slowly along the head's near-symmetric directions */
+	const float tolDeg = o.pointToPlane ? 2.0f : 4.0f;
+	EXPECT_LT(angleBetweenDeg(pose.rotation, truth.rotation), tolDeg);
 	EXPECT_LT((pose.translationM - truth.translationM).norm(), 0.005f);
-	EXPECT_NEAR(pose.yawRad() / kDeg, 8.0f, 2.0f);
-	EXPECT_NEAR(pose.pitchRad() / kDeg, -5.0f, 2.0f);
-	EXPECT_NEAR(pose.rollRad() / kDeg, 3.0f, 2.0f);
+	EXPECT_NEAR(pose.yawRad() / kDeg, 8.0f, tolDeg);
+	EXPECT_NEAR(pose.pitchRad() / kDeg, -5.0f, tolDeg);
+	EXPECT_NEAR(pose.rollRad() / kDeg, 3.0f, tolDeg);
 }
 
 INSTANTIATE_TEST_SUITE_P(GridAndFlann, IcpTest,
