@@ -464,7 +464,7 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 	const float one = 1.0f;
 	/* The metric-depth attachment costs fill rate: draw into it only when depth is asked for. */
 	const bool wantDepth = !out.depthM.empty();
-	const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, wantDepth ? GL_COLOR_ATTACHMENT1 : GL_NONE};
+	const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, static_cast<GLenum>(wantDepth ? GL_COLOR_ATTACHMENT1 : GL_NONE)};
 	gl_.glDrawBuffers(2, bufs);
 	gl_.glClearBufferfv(GL_COLOR, 0, bg);
 	if (wantDepth)
