@@ -45,9 +45,17 @@ build() {
 demo() {
 	deps
 	build
-	# For now the demo streams from the emulated Kinect and reports what arrives.
-	build/bin/facekiosk-emulator --pace -- build/bin/facekiosk probe --frames 90
+	cmake --build build --target demo-recording
+	# 1. The driver: stream the synthetic visitor from the emulated Kinect and report what arrives.
+	build/bin/facekiosk-emulator --recording build/demo-recording --pace --loop -- \
+		build/bin/facekiosk probe --frames 90
+	# 2. The appliance: facekioskd's demo mode (built-in synthetic camera -> expression weights -> the
+	#    default avatar), in a window when a display exists, else into a video file whose path it prints.
+	build/bin/facekioskd --demo build/facekiosk-demo.avi --duration 20
 }
+
+# The libFuzzer targets (tests/*/fuzz/): parsers of iso packets, command replies and the configuration.
+fuzzers=(facekiosk-fuzz-packets facekiosk-fuzz-replies facekiosk-fuzz-config)
 
 run_tests() {
 	deps
@@ -64,9 +72,11 @@ run_tests() {
 		ctest --test-dir build-asan --output-on-failure -j "$jobs" -L 'unit|replay' || status=1
 
 	echo "== ctest: build-fuzz/ (libFuzzer, bounded runs) =="
+	# The whole tree is configured (the configuration parser lives in appliance/), but only the fuzz
+	# targets are built: clang builds nothing else.
 	CC=clang CXX=clang++ configure build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACEKIOSK_BUILD_FUZZERS=ON \
-		-DFACEKIOSK_DRIVER_ONLY=ON -DFACEKIOSK_BUILD_BENCHMARKS=OFF
-	cmake --build build-fuzz -j "$jobs"
+		-DFACEKIOSK_BUILD_BENCHMARKS=OFF
+	cmake --build build-fuzz -j "$jobs" --target "${fuzzers[@]}"
 	ctest --test-dir build-fuzz --output-on-failure -L fuzz || status=1
 	return $status
 }
