@@ -2,3 +2,6 @@ find_package(OpenCV REQUIRED COMPONENTS core videoio)
 # About 60 s: the issue's end-to-end scenario (FACEKIOSK_E2E_STEADY_S=N shortens the steady part).
 facekiosk_add_test(facekiosk-test-appliance-e2e SOURCES e2e_test.cpp
 	LIBS facekiosk_appliance_core facekiosk_appliance_test_support ${OpenCV_LIBS} LABELS appliance TIMEOUT 240)
+# Its frame-rate and latency-spread assertions are the issue's acceptance criteria: run it alone so that
+# the other tests do not compete for the two cores while it measures.
+set_tests_properties(facekiosk-test-appliance-e2e PROPERTIES RUN_SERIAL TRUE)
