@@ -49,9 +49,12 @@ demo() {
 	# 1. The driver: stream the synthetic visitor from the emulated Kinect and report what arrives.
 	build/bin/facekiosk-emulator --recording build/demo-recording --pace --loop -- \
 		build/bin/facekiosk probe --frames 90
-	# 2. The appliance: facekioskd's demo mode (built-in synthetic camera -> expression weights -> the
-	#    default avatar), in a window when a display exists, else into a video file whose path it prints.
-	build/bin/facekioskd --demo build/facekiosk-demo.avi --duration 20
+	# 2. The appliance: the same emulated Kinect -> face pipeline -> the default avatars, in a window when
+	#    a display exists, else into a video file whose path it prints. The USB thread runs SCHED_FIFO
+	#    (runtime.realtime_priority) so that the pipeline's CPU load cannot starve the iso stream.
+	build/bin/facekiosk-emulator --recording build/demo-recording --pace --loop -- \
+		build/bin/facekioskd --demo build/facekiosk-demo.avi --set camera.source=kinect \
+		--set runtime.realtime_priority=10 --duration 20
 }
 
 # The libFuzzer targets (tests/*/fuzz/): parsers of iso packets, command replies and the configuration.
