@@ -150,7 +150,10 @@ class UsbipWire : public testing::Test
 protected:
 	void SetUp() override
 	{
-		model_ = DeviceModel::create(emu::makeSyntheticSource(), {});
+		/* Unpaced URBs complete in microseconds: the model's sensor start-up delay would outlast them. */
+		emu::DeviceOptions options;
+		options.streamStartDelayMs = 0;
+		model_ = DeviceModel::create(emu::makeSyntheticSource(), options);
 		ASSERT_TRUE(model_);
 		server_ = UsbipServer::create(*model_, {"127.0.0.1", 0, false});
 		ASSERT_TRUE(server_);
