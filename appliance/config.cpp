@@ -104,6 +104,24 @@ bool isSection(std::string_view name)
 	return false;
 }
 
+/* Control characters escaped, so that an error message stays on one line. */
+std::string oneLine(std::string_view text)
+{
+	std::string out;
+	out.reserve(text.size());
+	for (char ch : text) {
+		if (ch == '\n')
+			out += "\\n";
+		else if (ch == '\r')
+			out += "\\r";
+		else if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
+			out += '?';
+		else
+			out += ch;
+	}
+	return out;
+}
+
 std::string where(std::string_view source, uint32_t line)
 {
 	std::string s(source);
@@ -252,22 +270,43 @@ const char *tomlTypeName(const toml::node &node)
  * TOML_UNREACHABLE on some non-ASCII characters elsewhere (found by tests/appliance/fuzz), so they are
  * rejected here first. \return the 1-based line of the first offending byte, 0 when there is none
  */
-uint32_t nonAsciiOutsideStrings(std::string_view t)
+/* TOML forbids control characters other than tab, CR and LF anywhere; toml++ 3.3.0 misreads some of
+ * them (a NUL, for one) badly enough to reach its "unreachable" code, so they are refused first.
+ * \return the 1-based line of the first one, or 0 */
+uint32_t controlCharacterLine(std::string_view t)
 {
+	uint32_t line = 1;
+	for (char c : t) {
+		const auto u = static_cast<unsigned char>(c);
+		if (c == '\n')
+			line++;
+		else if ((u < 0x20 && c != '\t' && c != '\r') || u == 0x7f)
+			return line;
+	}
+	return 0;
+}
+
+uint32_t nonAsciiOutsideComments(std::string_view t)
+{
+	/* toml++ 3.3.0 classifies non-ASCII code points with tables that reach TOML_UNREACHABLE for some of
+	 * them, in bare keys and (while reporting an error) in strings alike: the fuzzer found both. Only
+	 * comments are safe, so non-ASCII is refused everywhere else. */
 	uint32_t line = 1;
 	for (size_t i = 0; i < t.size(); ++i) {
 		char c = t[i];
 		if (c == '\n') {
 			line++;
-		} else if (c == '#') {
-			while (i + 1 < t.size() && t[i + 1] != '\n')
-				i++;
 		} else if (c == '"' || c == '\'') {
+			/* Skip a string so that a '#' inside it does not start a comment; its bytes are still checked. */
 			bool multi = t.substr(i, 3) == std::string(3, c);
 			size_t j = i + (multi ? 3 : 1);
 			for (; j < t.size(); ++j) {
+				if (static_cast<unsigned char>(t[j]) >= 0x80)
+					return line;
 				if (c == '"' && t[j] == '\\') {
 					j++;
+					if (j < t.size() && static_cast<unsigned char>(t[j]) >= 0x80)
+						return line;
 					if (j < t.size() && t[j] == '\n')
 						line++;
 					continue;
@@ -281,6 +320,9 @@ uint32_t nonAsciiOutsideStrings(std::string_view t)
 					break;
 			}
 			i = multi ? std::min(j + 2, t.size()) : j;
+		} else if (c == '#') {
+			while (i + 1 < t.size() && t[i + 1] != '\n')
+				i++;
 		} else if (static_cast<unsigned char>(c) >= 0x80) {
 			return line;
 		}
@@ -288,10 +330,11 @@ uint32_t nonAsciiOutsideStrings(std::string_view t)
 	return 0;
 }
 
-int fail(std::string *error, std::string msg, int ret = -EINVAL)
+/* Every error is one line, even when it quotes input that holds a newline (toml++ messages, string values). */
+int fail(std::string *error, std::string_view msg, int ret = -EINVAL)
 {
 	if (error)
-		*error = std::move(msg);
+		*error = oneLine(msg);
 	return ret;
 }
 
@@ -340,8 +383,10 @@ std::optional<std::string> configValueText(const Config &config, std::string_vie
 
 int parseConfig(std::string_view text, std::string_view sourceName, Config *config, std::string *error)
 {
-	if (uint32_t line = nonAsciiOutsideStrings(text))
-		return fail(error, where(sourceName, line) + "syntax error: a non-ASCII character outside a string or comment");
+	if (uint32_t line = controlCharacterLine(text))
+		return fail(error, where(sourceName, line) + "syntax error: a control character (TOML allows only tab, CR and LF)");
+	if (uint32_t line = nonAsciiOutsideComments(text))
+		return fail(error, where(sourceName, line) + "syntax error: a non-ASCII character outside a comment");
 	toml::parse_result result = toml::parse(text, sourceName);
 	if (!result) {
 		const toml::parse_error &e = result.error();

@@ -72,16 +72,34 @@ TEST(Config, SyntaxErrorHasLine)
 	EXPECT_EQ(e.rfind("k.toml:2: syntax error: ", 0), 0u) << e;
 }
 
-TEST(Config, NonAsciiOnlyInStringsAndComments)
+TEST(Config, SyntaxErrorQuotingNewlineStaysOneLine)
 {
-	/* Found by the fuzzer: toml++ 3.3.0 reaches TOML_UNREACHABLE on this one. */
+	/* Found by the fuzzer: toml++ quotes the input it saw, here "fal" and a newline. */
+	std::string e = parseError("[privacy]\nrecord = fal\nse\n");
+	EXPECT_EQ(e.rfind("k.toml:2: syntax error: ", 0), 0u) << e;
+	EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+	EXPECT_NE(e.find("\\n"), std::string::npos) << e;
+}
+
+TEST(Config, NonAsciiOnlyInComments)
+{
+	/* Found by the fuzzer: toml++ 3.3.0 reaches TOML_UNREACHABLE on these, in a bare key and in a string. */
 	EXPECT_EQ(parseError("[display]\ndispla\xd2\x92ps = 25\n"),
-		  "k.toml:2: syntax error: a non-ASCII character outside a string or comment");
+		  "k.toml:2: syntax error: a non-ASCII character outside a comment");
+	EXPECT_EQ(parseError("\"\"=0\"\xef\xb9\xbf\"\n"), "k.toml:1: syntax error: a non-ASCII character outside a comment");
+	EXPECT_EQ(parseError("[display]\nfile_path = \"/tmp/caf\xc3\xa9.avi\"\n"),
+		  "k.toml:2: syntax error: a non-ASCII character outside a comment");
 	Config c;
 	std::string error;
-	EXPECT_EQ(parseConfig("# caf\xc3\xa9\n[display]\nfile_path = \"/tmp/caf\xc3\xa9.avi\" # \xc3\xa9\n", "k.toml", &c, &error), 0)
+	EXPECT_EQ(parseConfig("# caf\xc3\xa9\n[display]\nfile_path = \"/tmp/cafe.avi\" # \xc3\xa9 '\n", "k.toml", &c, &error), 0)
 		<< error;
-	EXPECT_EQ(c.display.filePath, "/tmp/caf\xc3\xa9.avi");
+	EXPECT_EQ(c.display.filePath, "/tmp/cafe.avi");
+}
+
+TEST(Config, ControlCharactersRefused)
+{
+	EXPECT_EQ(parseError(std::string("[display]\nfps = 2\0\n", 18)),
+		  "k.toml:2: syntax error: a control character (TOML allows only tab, CR and LF)");
 }
 
 TEST(Config, FailedParseLeavesConfigUntouched)
