@@ -21,6 +21,8 @@ if(TARGET facekiosk_emulator_umockdev)
 		WRAPPER umockdev-wrapper
 		ENV "ASAN_OPTIONS=verify_asan_link_order=0"
 		LABELS replay TIMEOUT 240)
+	# Paced iso streams under umockdev are timing-sensitive: run alone, not beside another test.
+	set_tests_properties(facekiosk-test-driver-libusb PROPERTIES RUN_SERIAL TRUE)
 endif()
 
 # `facekiosk probe` (the real binary) under facekiosk-emulator, as the README's demo runs it. The JSON
@@ -40,5 +42,5 @@ if(TARGET facekiosk AND TARGET facekiosk-emulator)
 	add_test(NAME probe-no-kinect COMMAND ${probe} --frames 1)
 	set_tests_properties(probe-no-kinect PROPERTIES PASS_REGULAR_EXPRESSION "\"error\":\"no Kinect found")
 	set_tests_properties(probe-emulator-clean probe-emulator-loss probe-emulator-unplug probe-no-kinect PROPERTIES
-		LABELS replay TIMEOUT 120 ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
+		LABELS replay TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
 endif()

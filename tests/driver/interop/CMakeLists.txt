@@ -17,3 +17,6 @@ target_compile_definitions(facekiosk-test-interop-freenect PRIVATE
 	FREENECT_CLIENT="$<TARGET_FILE:facekiosk-interop-freenect-client>"
 	EMULATOR="$<TARGET_FILE:facekiosk-emulator>"
 	FAKENECT_LIBDIR="${INTEROP_FREENECT_LIBDIR}/fakenect")
+
+# Paced streams through umockdev: run alone, not beside another test on 2 cores.
+set_tests_properties(facekiosk-test-interop-freenect PROPERTIES RUN_SERIAL TRUE)
