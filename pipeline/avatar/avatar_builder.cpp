@@ -57,18 +57,7 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 		for (uint32_t v : neutral.triangles[t])
 			vertexMaterial[v] = neutral.materials[t];
 	const std::vector<bool> &controlled = gen->controlled();
-	std::vector<uint32_t> parent(n);
-	for (size_t v = 0; v < n; ++v)
-		parent[v] = static_cast<uint32_t>(v);
-	auto find = [&parent](uint32_t x) {
-		while (parent[x] != x)
-			x = parent[x] = parent[parent[x]];
-		return x;
-	};
-	for (const auto &t : neutral.triangles) {
-		parent[find(t[0])] = find(t[1]);
-		parent[find(t[1])] = find(t[2]);
-	}
+	const std::vector<uint32_t> componentRoot = componentRoots(neutral);
 	struct Follower {
 		std::vector<uint32_t> vertices;
 		std::vector<uint32_t> anchors;
@@ -79,7 +68,7 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 		for (size_t v = 0; v < n; ++v) {
 			if (controlled[v] || !follows(vertexMaterial[v]))
 				continue;
-			uint32_t root = find(static_cast<uint32_t>(v));
+			uint32_t root = componentRoot[v];
 			if (compOf[root] < 0) {
 				compOf[root] = static_cast<int>(followers.size());
 				followers.emplace_back();

@@ -174,23 +174,13 @@ std::unique_ptr<BlendshapeGenerator> BlendshapeGenerator::create(const Mesh &neu
 	m.laplacianT = m.laplacian.transpose();
 
 	/* Connected components: those without a control point are only held by the regulariser. */
-	std::vector<uint32_t> parent(n);
-	std::iota(parent.begin(), parent.end(), 0u);
-	auto find = [&parent](uint32_t x) {
-		while (parent[x] != x)
-			x = parent[x] = parent[parent[x]];
-		return x;
-	};
-	for (const auto &t : neutral.triangles) {
-		parent[find(t[0])] = find(t[1]);
-		parent[find(t[1])] = find(t[2]);
-	}
+	const std::vector<uint32_t> root = componentRoots(neutral);
 	std::vector<bool> rootControlled(n, false);
 	for (uint32_t c : m.controls)
-		rootControlled[find(c)] = true;
+		rootControlled[root[c]] = true;
 	g->controlled_.resize(n);
 	for (size_t i = 0; i < n; ++i)
-		g->controlled_[i] = rootControlled[find(static_cast<uint32_t>(i))];
+		g->controlled_[i] = rootControlled[root[i]];
 
 	m.isControl.assign(n, false);
 	for (uint32_t cidx : m.controls)
@@ -409,6 +399,24 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 		for (int k = 0; k < 3; ++k)
 			deltasM[vtx][k] = static_cast<float>(w.v(vtx, k) - m.v0(vtx, k));
 	return 0;
+}
+
+std::vector<uint32_t> componentRoots(const Mesh &mesh)
+{
+	std::vector<uint32_t> parent(mesh.positions.size());
+	std::iota(parent.begin(), parent.end(), 0u);
+	auto find = [&parent](uint32_t x) {
+		while (parent[x] != x)
+			x = parent[x] = parent[parent[x]];
+		return x;
+	};
+	for (const auto &t : mesh.triangles) {
+		parent[find(t[0])] = find(t[1]);
+		parent[find(t[1])] = find(t[2]);
+	}
+	for (uint32_t v = 0; v < parent.size(); ++v)
+		parent[v] = find(v);
+	return parent;
 }
 
 } /* namespace facekiosk::pipeline */

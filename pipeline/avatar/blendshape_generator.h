@@ -85,4 +85,8 @@ private:
  */
 std::string checkManifold(const Mesh &mesh);
 
+/** \brief The connected component of every vertex (edge-connected through triangles), as one root vertex
+ * index per vertex: two vertices are in the same component exactly when their roots are equal. */
+std::vector<uint32_t> componentRoots(const Mesh &mesh);
+
 } /* namespace facekiosk::pipeline */
