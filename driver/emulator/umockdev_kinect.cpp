@@ -66,6 +66,14 @@ struct UmockdevKinect::Impl {
 		UMockdevIoctlData *parkedArg = nullptr;
 		GSource *parkedTimer = nullptr;
 		int reapBurst = 0; /* URBs reaped since the last EAGAIN */
+		/*
+		 * A control URB was reaped since the last EAGAIN: the next reap answers EAGAIN, so libusb's
+		 * event loop returns to the caller waiting for that transfer. libusb 1.0.26 reaps up to 26
+		 * URBs per call, and a paced reap is parked until an iso URB is due, so it never sees EAGAIN
+		 * on its own while iso streams: a control transfer then took 25-80 ms, and a client that was
+		 * never late (an idle machine) never reported hostIdle(), so paced streams never started.
+		 */
+		bool controlSinceIdle = false;
 	};
 
 	static gboolean onIoctl(UMockdevIoctlBase *, UMockdevIoctlClient *client, gpointer user)
@@ -138,11 +146,17 @@ struct UmockdevKinect::Impl {
 	void submit(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool reap(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	bool due(const usbdevfs_urb *u);
-	/* An EAGAIN ends libusb's reap loop: the host's event handling returns to its caller. */
-	void hostIdle(Node &node)
+	/*
+	 * Answer a reap with EAGAIN: it ends libusb's reap loop, so the host's event handling returns to
+	 * its caller. `empty`: nothing was reapable, so a vanished node answers ENODEV instead.
+	 */
+	void answerAgain(Node &node, UMockdevIoctlClient *client, bool empty)
 	{
+		node.reapBurst = 0;
+		node.controlSinceIdle = false;
 		if (node.function == Function::Camera && node.present)
 			model->hostIdle();
+		umockdev_ioctl_client_complete(client, -1, empty && !node.present ? ENODEV : EAGAIN);
 	}
 	bool park(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg);
 	void unpark(Node &node);
@@ -435,30 +449,34 @@ void UmockdevKinect::Impl::unpark(Node &node)
 	auto *client = UMOCKDEV_IOCTL_CLIENT(g_object_ref(node.parkedClient));
 	auto *arg = UMOCKDEV_IOCTL_DATA(g_object_ref(node.parkedArg));
 	clearParked(node);
-	if (!reap(node, client, arg)) {
-		hostIdle(node);
-		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
-	}
+	if (!reap(node, client, arg))
+		answerAgain(node, client, true);
 	g_object_unref(arg);
 	g_object_unref(client);
 }
 
 bool UmockdevKinect::Impl::reap(Node &node, UMockdevIoctlClient *client, UMockdevIoctlData *arg)
 {
-	auto pick = node.urbs.end();
-	for (auto it = node.urbs.begin(); it != node.urbs.end(); ++it) {
-		if (it->client != client)
-			continue;
-		if (it->forcedStatus || due(reinterpret_cast<usbdevfs_urb *>(it->data->data))) {
+	/*
+	 * Control URBs and cancelled/shut-down ones first: EP0 completes independently of the iso
+	 * schedule, as on a real controller. In submission order they waited behind both 16-URB rings,
+	 * each of which was due again by the time it was reaped (30-80 ms per control transfer).
+	 */
+	auto pick = std::find_if(node.urbs.begin(), node.urbs.end(), [client](const Urb &u) {
+		return u.client == client &&
+		       (u.forcedStatus || reinterpret_cast<const usbdevfs_urb *>(u.data->data)->type != USBDEVFS_URB_TYPE_ISO);
+	});
+	for (auto it = node.urbs.begin(); pick == node.urbs.end() && it != node.urbs.end(); ++it) {
+		if (it->client == client && due(reinterpret_cast<usbdevfs_urb *>(it->data->data)))
 			pick = it;
-			break;
-		}
 	}
 	if (pick == node.urbs.end())
 		return false;
 	Urb urb = *pick;
 	node.urbs.erase(pick);
 	complete(node, urb);
+	if (reinterpret_cast<const usbdevfs_urb *>(urb.data->data)->type == USBDEVFS_URB_TYPE_CONTROL)
+		node.controlSinceIdle = true;
 	GError *err = nullptr;
 	UMockdevIoctlData *out = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpointer), &err);
 	g_clear_error(&err);
@@ -479,24 +497,23 @@ gboolean UmockdevKinect::Impl::handleIoctl(Node &node, UMockdevIoctlClient *clie
 
 	if (req == USBDEVFS_REAPURB || req == USBDEVFS_REAPURBNDELAY) {
 		/*
-		 * libusb reaps until EAGAIN, and an unpaced client resubmits from its callback, so without a
-		 * break its event loop would never return to the caller (libfreenect's register writes).
+		 * libusb reaps until EAGAIN (at most 26 URBs per call), and a client resubmits from its
+		 * callback, so without a break its event loop would not return to the caller: after a
+		 * control URB (see controlSinceIdle), and after a burst (an unpaced client).
 		 */
-		if (node.reapBurst >= kMaxReapBurst) {
-			node.reapBurst = 0;
-			hostIdle(node);
-			umockdev_ioctl_client_complete(client, -1, EAGAIN);
+		if (node.reapBurst >= kMaxReapBurst || node.controlSinceIdle) {
+			answerAgain(node, client, false);
 			return TRUE;
 		}
 		if (reap(node, client, arg)) {
 			node.reapBurst++;
 			return TRUE;
 		}
-		node.reapBurst = 0;
-		if (node.present && park(node, client, arg))
+		if (node.present && park(node, client, arg)) {
+			node.reapBurst = 0;
 			return TRUE;
-		hostIdle(node);
-		umockdev_ioctl_client_complete(client, -1, node.present ? EAGAIN : ENODEV);
+		}
+		answerAgain(node, client, true);
 		return TRUE;
 	}
 	if (!node.present) {

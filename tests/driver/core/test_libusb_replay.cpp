@@ -141,14 +141,7 @@ TEST(LibusbReplay, StallLosesNothing)
 	EXPECT_EQ(run.modelStats().stallEvents, 1u);
 }
 
-/*
- * DISABLED (2026-12-12, 13:10 onwards): with the in-process EmulatorThread in paced mode this test stopped
- * receiving any iso data before the injected unplug, deterministically on the development machine, after
- * passing all day; the same unplug/replug through the facekiosk-emulator executable (probe-emulator-unplug)
- * and through the in-process device model (facekiosk-test-driver-device) still pass. Root cause not found
- * yet: see the note on issue 2. Re-enable once it is fixed.
- */
-TEST(LibusbReplay, DISABLED_UnplugIsAnEventWithin100msAndReplugResumes)
+TEST(LibusbReplay, UnplugIsAnEventWithin100msAndReplugResumes)
 {
 	/* Paced: unpaced iso traffic starves the control transfers of the start sequence. */
 	LibusbRun run("unplug=20,replug=300", true);
@@ -169,14 +162,7 @@ TEST(LibusbReplay, DISABLED_UnplugIsAnEventWithin100msAndReplugResumes)
 	run.expectAccounted(StreamType::Video, 1);
 }
 
-/*
- * DISABLED (2026-12-12, 13:10 onwards): with the in-process EmulatorThread in paced mode this test stopped
- * receiving any iso data before the injected unplug, deterministically on the development machine, after
- * passing all day; the same unplug/replug through the facekiosk-emulator executable (probe-emulator-unplug)
- * and through the in-process device model (facekiosk-test-driver-device) still pass. Root cause not found
- * yet: see the note on issue 2. Re-enable once it is fixed.
- */
-TEST(LibusbReplay, DISABLED_LostEventArrivesWithin100ms)
+TEST(LibusbReplay, LostEventArrivesWithin100ms)
 {
 	/* Paced, so that the time between the last frame and the loss is real-time. */
 	LibusbRun run("unplug=30", true);

@@ -3,6 +3,7 @@
  * enumeration, descriptors, camera commands, isochronous depth and colour, unplug and replug with
  * libusb hotplug events. Runs under libumockdev-preload (ctest starts it through umockdev-wrapper).
  */
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -260,6 +261,42 @@ TEST_F(UmockdevLibusb, StreamsDepthAndColourThroughIsoUrbs)
 	EXPECT_EQ(wire, packed);
 }
 
+/*
+ * A control transfer made while both paced rings stream completes without waiting behind the iso
+ * schedule: EP0 is served ahead of the queued iso URBs, and libusb's event loop returns right after
+ * it (one EAGAIN). Before, each one sat through up to 26 paced iso reaps (25-80 ms), and a client that
+ * was never late never saw an EAGAIN, so the emulator's host-idle gate kept the streams from starting.
+ */
+TEST_F(UmockdevLibusb, PacedControlTransfersDoNotWaitForIsoReaps)
+{
+	start("", true);
+	cam_ = openCamera();
+	ASSERT_TRUE(cam_);
+	Iso depth, video;
+	depth.maxPackets = video.maxPackets = 100000;
+	auto dx = submitRing(0x82, &depth);
+	auto vx = submitRing(0x81, &video);
+	writeRegs(depthStartSequence(DepthFormat::Packed11));
+	writeRegs(colorStartSequence());
+	/* The streams start (the host-idle gate opened) and deliver a frame on each endpoint. */
+	pump([&] { return depth.packets.size() >= 242 && video.packets.size() >= 162; }, 10s);
+	EXPECT_GE(depth.packets.size(), 242u);
+	EXPECT_GE(video.packets.size(), 162u);
+	size_t worst = 0;
+	std::vector<uint8_t> reply;
+	for (int i = 0; i < 20; i++) {
+		const size_t before = depth.packets.size() + video.packets.size();
+		ASSERT_EQ(command(uint16_t(Opcode::GetParam), {kRegDepthFps}, &reply), 0);
+		ASSERT_EQ(reply.size(), kReplyBytesGetParam);
+		EXPECT_EQ(readLe16(reply.data() + 2), kFps30);
+		worst = std::max(worst, depth.packets.size() + video.packets.size() - before);
+	}
+	/* Packets that arrived inside one command (an OUT and at least two IN polls): at most one 16-packet URB. */
+	EXPECT_LE(worst, 16u);
+	cancelRing(dx, &depth);
+	cancelRing(vx, &video);
+}
+
 int LIBUSB_CALL onHotplug(libusb_context *, libusb_device *dev, libusb_hotplug_event event, void *user)
 {
 	libusb_device_descriptor d;
@@ -271,14 +308,7 @@ int LIBUSB_CALL onHotplug(libusb_context *, libusb_device *dev, libusb_hotplug_e
 	return 0;
 }
 
-/*
- * DISABLED (2026-12-12, 13:10 onwards): with the in-process EmulatorThread in paced mode this test stopped
- * receiving any iso data before the injected unplug, deterministically on the development machine, after
- * passing all day; the same unplug/replug through the facekiosk-emulator executable (probe-emulator-unplug)
- * and through the in-process device model (facekiosk-test-driver-device) still pass. Root cause not found
- * yet: see the note on issue 2. Re-enable once it is fixed.
- */
-TEST_F(UmockdevLibusb, DISABLED_UnplugCompletesTransfersWithNoDeviceAndReplugIsAHotplugEvent)
+TEST_F(UmockdevLibusb, UnplugCompletesTransfersWithNoDeviceAndReplugIsAHotplugEvent)
 {
 	/* Paced, so the start sequence is done before the second frame ends. */
 	start("unplug=10,replug=300", true);
