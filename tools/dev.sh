@@ -65,11 +65,9 @@ run_tests() {
 	build
 	local status=0
 	echo "== ctest: build/ (RelWithDebInfo) =="
-	# The VM boot test (label vm) is opt-in until its daemon checks have passed once:
-	# FACEKIOSK_VM=1 tools/dev.sh test runs it too (see docs/packaging.md).
-	local exclude=(-LE vm)
-	[ "${FACEKIOSK_VM:-0}" = 1 ] && exclude=()
-	ctest --test-dir build --output-on-failure -j "$jobs" "${exclude[@]}" || status=1
+	# Includes the VM boot test (label vm, RUN_SERIAL, 10-25 min with an empty image cache; see
+	# docs/packaging.md). FACEKIOSK_VM=0 tools/dev.sh test makes it skip.
+	ctest --test-dir build --output-on-failure -j "$jobs" || status=1
 
 	echo "== ctest: build-asan/ (AddressSanitizer + UndefinedBehaviorSanitizer, driver) =="
 	configure build-asan -DCMAKE_BUILD_TYPE=Debug -DFACEKIOSK_SANITIZE=address,undefined \
