@@ -75,6 +75,29 @@ void writeRows(std::FILE *out, int64_t frame, const pl::FaceResult &r, Trace *tr
 	}
 }
 
+/* --measurements: the raw geometric measurements of every person and frame (before ranges), for diagnosis. */
+void writeMeasurementHeader(std::FILE *out)
+{
+	std::fprintf(out, "frame,person,face_found");
+	for (auto name : pl::kMeasurementNames)
+		std::fprintf(out, ",%.*s", int(name.size()), name.data());
+	std::fprintf(out, "\n");
+}
+
+void writeMeasurementRows(std::FILE *out, int64_t frame, const pl::FaceResult &r, const pl::FacePipeline &pipeline)
+{
+	for (int i = 0; i < r.personCount; ++i) {
+		const pl::PersonResult &p = r.people[size_t(i)];
+		const pl::Measurements *m = pipeline.measurements(p.id);
+		if (!m)
+			continue;
+		std::fprintf(out, "%lld,%d,%d", (long long)frame, p.id, p.faceFound ? 1 : 0);
+		for (float v : *m)
+			std::fprintf(out, ",%.5f", v);
+		std::fprintf(out, "\n");
+	}
+}
+
 void record(Timings *t, const pl::FaceResult &r)
 {
 	t->total.push_back(r.totalMs);
@@ -165,9 +188,10 @@ void applyAblation(const Ablation &a, pl::FacePipelineOptions *o)
 	o->expression.samples.weighting = !a.noWeighting;
 	o->expression.samples.compensation = !a.noCompensation;
 	o->expression.samples.merging = !a.noMerging;
-	o->expression.estimator = a.estimator == "minmax" ? pl::RangeEstimator::RunningMinMax
-				  : a.estimator == "median" ? pl::RangeEstimator::MedianDecay
-							    : pl::RangeEstimator::Paper;
+	o->expression.estimator = a.estimator == "minmax"	 ? pl::RangeEstimator::RunningMinMax
+				  : a.estimator == "median"	 ? pl::RangeEstimator::MedianDecay
+				  : a.estimator == "median-trimmed" ? pl::RangeEstimator::MedianTrimmed
+								 : pl::RangeEstimator::Paper;
 }
 
 /* Pair every depth frame with the colour frame nearest in device time (60 MHz ticks). */
@@ -197,7 +221,7 @@ std::vector<int> pairColour(const std::vector<driver::RecordingEntry> &entries)
 }
 
 int analyzeRecording(const std::string &dir, pl::FacePipelineOptions options, std::FILE *out, Timings *timings,
-		     Trace *trace, int maxFrames)
+		     Trace *trace, std::FILE *meas, int maxFrames)
 {
 	auto reader = driver::FakenectReader::open(dir);
 	if (!reader) {
@@ -261,13 +285,15 @@ int analyzeRecording(const std::string &dir, pl::FacePipelineOptions options, st
 		const pl::FaceResult &r = pipeline->process(f);
 		record(timings, r);
 		writeRows(out, frame, r, trace);
+		if (meas)
+			writeMeasurementRows(meas, frame, r, *pipeline);
 		++frame;
 	}
 	return 0;
 }
 
 int analyzeVideo(const std::string &path, pl::FacePipelineOptions options, std::FILE *out, Timings *timings,
-		 Trace *trace, int maxFrames, double *fps)
+		 Trace *trace, std::FILE *meas, int maxFrames, double *fps)
 {
 	cv::VideoCapture cap(path);
 	if (!cap.isOpened()) {
@@ -304,6 +330,8 @@ int analyzeVideo(const std::string &path, pl::FacePipelineOptions options, std::
 		const pl::FaceResult &r = pipeline->process(f);
 		record(timings, r);
 		writeRows(out, frame, r, trace);
+		if (meas)
+			writeMeasurementRows(meas, frame, r, *pipeline);
 		++frame;
 	}
 	if (frame == 0) {
@@ -319,7 +347,7 @@ int analyze(int argc, char **argv)
 {
 	CLI::App app{"Run the vision pipeline over a fakenect recording or a video; write weights.csv"};
 	app.name("facekiosk analyze");
-	std::string recording, video, outPath, statsPath, plotPath, model;
+	std::string recording, video, outPath, statsPath, plotPath, measPath, model;
 	int maxFrames = -1;
 	Ablation ablation;
 	pl::FacePipelineOptions options;
@@ -330,6 +358,7 @@ int analyze(int argc, char **argv)
 	app.add_option("--out", outPath, "weights CSV to write")->required();
 	app.add_option("--stats", statsPath, "per-stage timing JSON to write");
 	app.add_option("--plot", plotPath, "PNG plot of the selected person's jawOpen, smile and blink");
+	app.add_option("--measurements", measPath, "CSV of the raw geometric measurements per frame and person (diagnosis)");
 	app.add_option("--max-frames", maxFrames, "stop after this many frames");
 	app.add_option("--model", options.landmarkModelPath, "dlib 68-point model (.dat or .dat.bz2)");
 	app.add_option("--fx", options.intrinsics.fx, "colour camera focal length, px (recordings)");
@@ -337,17 +366,26 @@ int analyze(int argc, char **argv)
 	app.add_option("--cx", options.intrinsics.cx, "principal point x, px (recordings)");
 	app.add_option("--cy", options.intrinsics.cy, "principal point y, px (recordings)");
 	app.add_flag("--rgb-only", options.rgbOnly, "ignore the depth stream (the degraded path)");
-	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax or median (ablation)")
-		->check(CLI::IsMember({"paper", "minmax", "median"}));
+	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax, median or median-trimmed (ablation)")
+		->check(CLI::IsMember({"paper", "minmax", "median", "median-trimmed"}));
 	app.add_flag("--no-weighting", ablation.noWeighting, "ablation: every sample weighs 1");
 	app.add_flag("--no-compensation", ablation.noCompensation, "ablation: no compensation samples");
 	app.add_flag("--no-merging", ablation.noMerging, "ablation: a full sample set drops its oldest sample");
+	std::string lift = "model";
+	app.add_option("--lift", lift, "frontalisation: landmarks lifted onto the posed generic face (model) or to their own depth")
+		->check(CLI::IsMember({"model", "depth"}));
+	app.add_option("--pose-anchor-frames", options.poseAnchorFrames,
+		       "frames whose rigid landmarks anchor the head frame (0: the generic head's ICP fit alone)");
+	app.add_option("--min-span-fraction", options.expression.minSpanFraction, "a learned span never below this share of the prior's");
+	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
+	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {
 		return app.exit(e) ? 2 : 0;
 	}
 	applyAblation(ablation, &options);
+	options.liftOnModel = lift == "model";
 
 	std::FILE *out = std::fopen(outPath.c_str(), "w");
 	if (!out) {
@@ -355,12 +393,24 @@ int analyze(int argc, char **argv)
 		return 1;
 	}
 	writeHeader(out);
+	std::FILE *meas = nullptr;
+	if (!measPath.empty()) {
+		meas = std::fopen(measPath.c_str(), "w");
+		if (!meas) {
+			std::fprintf(stderr, "facekiosk analyze: cannot write %s\n", measPath.c_str());
+			std::fclose(out);
+			return 1;
+		}
+		writeMeasurementHeader(meas);
+	}
 	Timings timings;
 	Trace trace;
 	double fps = 30.0;
-	const int rc = recording.empty() ? analyzeVideo(video, options, out, &timings, &trace, maxFrames, &fps)
-					 : analyzeRecording(recording, options, out, &timings, &trace, maxFrames);
+	const int rc = recording.empty() ? analyzeVideo(video, options, out, &timings, &trace, meas, maxFrames, &fps)
+					 : analyzeRecording(recording, options, out, &timings, &trace, meas, maxFrames);
 	std::fclose(out);
+	if (meas)
+		std::fclose(meas);
 	if (rc)
 		return rc;
 	if (!statsPath.empty() && writeStats(statsPath, timings))

@@ -44,6 +44,18 @@ constexpr std::array<ShapeDrive, 26> kDrives = {{
 
 float lerp(float a, float b, float t) { return a + (b - a) * t; }
 
+/* The weighted median of a sorted sample set. */
+float weightedMedian(std::span<const Sample> s, double total)
+{
+	double acc = 0.0;
+	for (const Sample &x : s) {
+		acc += x.weight;
+		if (acc >= 0.5 * total)
+			return x.value;
+	}
+	return s.empty() ? 0.0f : s.back().value;
+}
+
 } /* namespace */
 
 std::array<MeasurementConfig, kMeasurementCount> ExpressionOptions::defaultMeasurementConfigs()
@@ -112,7 +124,19 @@ void ExpressionEstimator::estimateRanges() noexcept
 		const PriorRange &p = cfg.prior;
 		float rest = p.rest, low = p.lowSpan, high = p.highSpan;
 		bool learned = false;
-		if (options_.estimator == RangeEstimator::Paper) {
+		if (options_.estimator == RangeEstimator::MedianTrimmed) {
+			const auto samples = sets_[size_t(i)].samples();
+			const UniRange u = estimateUnidirectional(samples, options_.range);
+			if (u.valid) {
+				double total = 0.0;
+				for (const Sample &x : samples)
+					total += x.weight;
+				rest = std::clamp(weightedMedian(samples, total), u.min, u.max);
+				low = rest - u.min;
+				high = u.max - rest;
+				learned = true;
+			}
+		} else if (options_.estimator == RangeEstimator::Paper) {
 			const auto samples = sets_[size_t(i)].samples();
 			if (cfg.kind == RangeKind::Bi) {
 				const BiRange b = estimateBidirectional(samples, scratch_);
@@ -162,10 +186,10 @@ void ExpressionEstimator::estimateRanges() noexcept
 
 void ExpressionEstimator::update(const Measurements &m, float sampleWeight) noexcept
 {
-	const bool paper = options_.estimator == RangeEstimator::Paper;
+	const bool sampled = options_.estimator == RangeEstimator::Paper || options_.estimator == RangeEstimator::MedianTrimmed;
 	for (int i = 0; i < kMeasurementCount; ++i) {
 		const float g = m[size_t(i)];
-		if (paper) {
+		if (sampled) {
 			sets_[size_t(i)].add(g, sampleWeight);
 			continue;
 		}

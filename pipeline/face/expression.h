@@ -38,8 +38,13 @@ struct ShapeDrive {
 	float gain = 1.0f;
 };
 
-/** \brief The range estimator (ablation): the paper's, a running min/max, or OpenSeeFace-style. */
-enum class RangeEstimator { Paper, RunningMinMax, MedianDecay };
+/**
+ * \brief The range estimator (ablation): the paper's (eq. 8/9 ranges: trimmed ends for unidirectional
+ * measurements, three merged clusters for bidirectional ones), a running min/max, OpenSeeFace-style median
+ * with decaying extremes, or MedianTrimmed: the rest is the sample set's weighted median and each side's
+ * end is the paper's unidirectional trimmed scan (section 6.1) from that side.
+ */
+enum class RangeEstimator { Paper, RunningMinMax, MedianDecay, MedianTrimmed };
 
 struct ExpressionOptions {
 	SampleSetOptions samples;

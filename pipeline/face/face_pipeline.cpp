@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -29,7 +30,15 @@ struct Track {
 	int region = -1; /* head region index this frame, -1 none */
 	HeadRegion lastRegion;
 	bool poseValid = false;
-	FacePose rawPose, pose;
+	FacePose rawPose, pose; /* the ICP reference's head frame (camera = pose * reference) */
+	/* The generic face's head frame inside the reference's (reference = anchor * generic), averaged
+	 * over the first frames with landmarks on depth: reported poses and frontalisation use pose * anchor. */
+	FacePose anchor;
+	Eigen::Vector4d anchorQuatSum{0, 0, 0, 0};
+	Eigen::Vector3d anchorTranslationSum{0, 0, 0};
+	int anchorCount = 0;
+	std::array<Eigen::Vector3f, kLandmarkCount> cameraM{}; /* landmarks lifted with depth, camera frame */
+	std::array<bool, kLandmarkCount> cameraValid{};
 	NearestReference reference;
 	bool degraded = false;
 	/* landmarks */
@@ -64,6 +73,70 @@ PixelRect expand(const PixelRect &r, float f, int w, int h)
 {
 	const int dx = int(r.width() * f), dy = int(r.height() * f);
 	return {std::max(0, r.x0 - dx), std::max(0, r.y0 - dy), std::min(w, r.x1 + dx), std::min(h, r.y1 + dy)};
+}
+
+/* a * b: first b, then a. */
+FacePose compose(const FacePose &a, const FacePose &b)
+{
+	FacePose p;
+	p.rotation = a.rotation * b.rotation;
+	p.translationM = a.rotation * b.translationM + a.translationM;
+	return p;
+}
+
+FacePose inverse(const FacePose &a)
+{
+	FacePose p;
+	p.rotation = a.rotation.transpose();
+	p.translationM = -(p.rotation * a.translationM);
+	return p;
+}
+
+/*
+ * Landmarks that move with the skull, not with the expression: the nose (bridge, tip, base) and the four
+ * eye corners (a blink leaves the corners in place).
+ */
+constexpr std::array<int, 13> kRigidLandmarks = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 39, 42, 45};
+
+/*
+ * Rigid least-squares fit camera = pose * model over the valid points (Kabsch, SVD with reflection guard),
+ * then once more without the points farther than rejectM. 
+eturn false with fewer than 6 points
+ */
+bool fitRigid(const std::array<Eigen::Vector3f, kLandmarkCount> &model, const std::array<Eigen::Vector3f, kLandmarkCount> &cam,
+	      const std::array<bool, kLandmarkCount> &valid, float rejectM, FacePose *pose)
+{
+	std::array<bool, kLandmarkCount> use = valid;
+	for (int pass = 0; pass < 2; ++pass) {
+		Eigen::Vector3d mm = Eigen::Vector3d::Zero(), mc = Eigen::Vector3d::Zero();
+		int n = 0;
+		for (int i : kRigidLandmarks)
+			if (use[size_t(i)]) {
+				mm += model[size_t(i)].cast<double>();
+				mc += cam[size_t(i)].cast<double>();
+				++n;
+			}
+		if (n < 6)
+			return false;
+		mm /= n;
+		mc /= n;
+		Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+		for (int i : kRigidLandmarks)
+			if (use[size_t(i)])
+				H += (model[size_t(i)].cast<double>() - mm) * (cam[size_t(i)].cast<double>() - mc).transpose();
+		Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+		Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+		if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0)
+			D(2, 2) = -1;
+		const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();
+		pose->rotation = R.cast<float>();
+		pose->translationM = (mc - R * mm).cast<float>();
+		for (int i : kRigidLandmarks)
+			if (use[size_t(i)] &&
+			    (pose->rotation * model[size_t(i)] + pose->translationM - cam[size_t(i)]).norm() > rejectM)
+				use[size_t(i)] = false;
+	}
+	return true;
 }
 
 float iou(const PixelRect &a, const PixelRect &b)
@@ -123,6 +196,10 @@ struct FacePipeline::Impl {
 			t.missed = 0;
 			t.region = -1;
 			t.poseValid = false;
+			t.anchor = FacePose{};
+			t.anchorQuatSum.setZero();
+			t.anchorTranslationSum.setZero();
+			t.anchorCount = 0;
 			t.haveFace = false;
 			t.faceFound = false;
 			t.sinceDetect = 0;
@@ -141,6 +218,7 @@ struct FacePipeline::Impl {
 	void landmarkTrack(Track &t) noexcept;
 	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
 	bool liftWithDepth(Track &t) noexcept;
+	void updateAnchor(Track &t) noexcept;
 	bool liftWithPnp(Track &t) noexcept;
 	void detectNewFacesRgb() noexcept;
 	void fixSelection() noexcept;
@@ -370,20 +448,51 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 	std::nth_element(sorted.begin(), sorted.begin() + nValid / 2, sorted.begin() + nValid);
 	const float faceMm = sorted[size_t(nValid / 2)];
 	int accepted = 0;
-	const Eigen::Matrix3f Rt = t.rawPose.rotation.transpose();
 	for (int i = 0; i < kLandmarkCount; ++i) {
 		float d = z[size_t(i)];
 		/* Holes and edges (a landmark on the background or a hand): use the face's depth. */
-		if (!d || std::fabs(d - faceMm) > 80.0f)
+		const bool valid = d && std::fabs(d - faceMm) <= 80.0f;
+		if (!valid)
 			d = faceMm;
-		else
-			++accepted;
+		accepted += valid;
 		const float zm = d * 0.001f;
 		const Eigen::Vector2f &p = t.points[size_t(i)];
-		const Eigen::Vector3f cam((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
-		t.lm.headM[size_t(i)] = Rt * (cam - t.rawPose.translationM);
+		t.cameraM[size_t(i)] = Eigen::Vector3f((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
+		t.cameraValid[size_t(i)] = valid;
 	}
-	return accepted >= int(options.minValidDepthFraction * kLandmarkCount);
+	if (accepted < int(options.minValidDepthFraction * kLandmarkCount))
+		return false;
+	if (options.poseAnchorFrames > 0 && t.anchorCount < options.poseAnchorFrames)
+		updateAnchor(t);
+	/* Frontalise with the anchored pose: the measurements are taken in the generic face's frame. */
+	const FacePose posed = compose(t.rawPose, t.anchor);
+	const FacePose head = inverse(posed);
+	const auto &face = genericFace68();
+	for (int i = 0; i < kLandmarkCount; ++i) {
+		Eigen::Vector3f cam = t.cameraM[size_t(i)];
+		if (options.liftOnModel) /* along the landmark's ray to the posed generic face */
+			cam *= (posed.rotation * face[size_t(i)] + posed.translationM).z() / cam.z();
+		t.lm.headM[size_t(i)] = head.rotation * cam + head.translationM;
+	}
+	return true;
+}
+
+void FacePipeline::Impl::updateAnchor(Track &t) noexcept
+{
+	/* The generic face fitted to this frame's rigid landmarks, expressed in the ICP reference's frame. */
+	FacePose fit;
+	if (!fitRigid(genericFace68(), t.cameraM, t.cameraValid, options.poseAnchorRejectM, &fit))
+		return;
+	const FacePose a = compose(inverse(t.rawPose), fit);
+	Eigen::Vector4d q = Eigen::Quaternionf(a.rotation).normalized().coeffs().cast<double>();
+	if (t.anchorCount > 0 && q.dot(t.anchorQuatSum) < 0)
+		q = -q; /* same hemisphere as the running sum */
+	t.anchorQuatSum += q;
+	t.anchorTranslationSum += a.translationM.cast<double>();
+	++t.anchorCount;
+	const Eigen::Vector4d mean = t.anchorQuatSum.normalized();
+	t.anchor.rotation = Eigen::Quaternionf(float(mean[3]), float(mean[0]), float(mean[1]), float(mean[2])).toRotationMatrix();
+	t.anchor.translationM = (t.anchorTranslationSum / double(t.anchorCount)).cast<float>();
 }
 
 bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
@@ -423,6 +532,10 @@ bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
 						float(t.tvec.at<double>(2)));
 	if (!(pose.translationM.z() > 0.1f))
 		return false;
+	/* PnP poses the generic face; the track's poses live in its ICP reference's frame (anchor = identity
+	 * for RGB-only tracks). */
+	const FacePose generic = pose;
+	pose = compose(generic, inverse(t.anchor));
 	t.rawPose = pose;
 	if (!t.poseValid) {
 		t.pose = pose;
@@ -435,13 +548,13 @@ bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
 					  .toRotationMatrix();
 	}
 	/* Lift each landmark along its ray to the depth of the posed generic face. */
-	const Eigen::Matrix3f Rt = pose.rotation.transpose();
+	const Eigen::Matrix3f Rt = generic.rotation.transpose();
 	const auto &face = genericFace68();
 	for (int i = 0; i < kLandmarkCount; ++i) {
-		const float zm = (pose.rotation * face[size_t(i)] + pose.translationM).z();
+		const float zm = (generic.rotation * face[size_t(i)] + generic.translationM).z();
 		const Eigen::Vector2f &p = t.points[size_t(i)];
 		const Eigen::Vector3f cam((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
-		t.lm.headM[size_t(i)] = Rt * (cam - pose.translationM);
+		t.lm.headM[size_t(i)] = Rt * (cam - generic.translationM);
 	}
 	return true;
 }
@@ -481,7 +594,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	t.lm.pixels = t.points;
 	t.lm.valid = true;
 	t.measValid = computeMeasurements(t.lm, &t.meas);
-	const Eigen::Matrix3f &R = t.rawPose.rotation;
+	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,
 				 options.normalAlpha);
@@ -648,7 +761,7 @@ const FaceResult &FacePipeline::process(const FaceFrame &frame) noexcept
 		p.selected = t.id == m.selectedId;
 		p.degraded = t.degraded;
 		p.faceFound = t.faceFound;
-		p.pose = t.pose;
+		p.pose = compose(t.pose, t.anchor);
 		p.weights = t.expr.weights();
 		p.headBox = t.region >= 0 ? m.ctx.regions[size_t(t.region)].box : t.faceBox;
 	}

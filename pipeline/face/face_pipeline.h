@@ -27,12 +27,21 @@ struct FacePipelineOptions {
 	IcpOptions icp;
 	ExpressionOptions expression;
 	float poseSmoothing = 0.7f;       /* EMA weight of the new ICP pose (paper: a moving average) */
-	int redetectEveryFrames = 150;    /* full face detection in the head region every N frames (and on loss) */
+	int redetectEveryFrames = 150;    /* RGB-only: face detection every N frames (and on loss); with depth only on loss */
 	int maxMissedFrames = 20;         /* a track survives this many frames without its head (occlusions) */
 	float trackMatchDistanceM = 0.25f;
 	float minValidDepthFraction = 0.5f; /* of the landmarks: below it, the frame is processed RGB-only */
 	bool rgbOnly = false;             /* ignore depth entirely (video files) */
 	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
+	/* The ICP reference's frame comes from the generic head's fit at the first frame; the generic face's
+	 * rigid landmarks (nose, eye corners) lifted with depth then anchor the head frame over this many frames
+	 * (0: off, the ICP fit alone). */
+	int poseAnchorFrames = 30;
+	float poseAnchorRejectM = 0.01f;  /* landmarks farther than this from the first fit are left out */
+	/* Frontalisation: lift each landmark along its ray to the posed generic face (true), or to its own
+	 * depth (false). A landmark's own Kinect depth is noisy by millimetres, which a turned head rotates
+	 * into the frontal plane where the measurements are taken; the depth still poses the head. */
+	bool liftOnModel = true;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

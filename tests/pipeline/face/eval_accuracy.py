@@ -1,11 +1,15 @@
 #!/usr/bin/env python3
 """Compare `facekiosk analyze` output with a synthetic recording's truth.csv (docs/pipeline.md, Accuracy).
 
-usage: eval_accuracy.py truth.csv weights.csv [--skip-s 5] [--fps 30]
+usage: eval_accuracy.py truth.csv weights.csv [--skip-s 5] [--fps 30] [--measurements meas.csv] [--json out.json]
 
 Each truth person is matched per frame to the analysed person nearest in (tx, ty, tz). Scored from --skip-s
 seconds after the person first appears in truth.csv. Prints Pearson r and MAE per key channel, the maximum
-weight over every channel on frames where the truth is neutral, and the pose error (median and p95).
+weight over every channel on frames where the truth is neutral (and which channel reached it), the pose
+error (median and p95) and the mean signed error of yaw, pitch and roll (a bias).
+--measurements (from `facekiosk analyze --measurements`): also the r of each key channel's raw driving
+measurement (signed as it drives the shape) against the truth weight, i.e. before any range estimation.
+--json writes the same numbers as JSON.
 Plain Python 3 (no numpy), so that anyone can rerun it.
 """
 import csv
@@ -14,6 +18,12 @@ import sys
 
 KEY = ["jawOpen", "eyeBlink_L", "eyeBlink_R", "mouthSmile_L", "mouthSmile_R", "browInnerUp_L", "browInnerUp_R",
        "browDown_L", "browDown_R"]
+
+
+# The measurement driving each key channel, and the sign with which it does (pipeline/face/expression.cpp).
+DRIVER = {"jawOpen": ("mouthOpen", 1), "eyeBlink_L": ("eyelidL", -1), "eyeBlink_R": ("eyelidR", -1),
+          "mouthSmile_L": ("cornerL", -1), "mouthSmile_R": ("cornerR", -1), "browInnerUp_L": ("browInnerL", 1),
+          "browInnerUp_R": ("browInnerR", 1), "browDown_L": ("browEyeL", -1), "browDown_R": ("browEyeR", -1)}
 
 
 def load(path):
@@ -53,6 +63,17 @@ def main():
         i = args.index("--fps")
         fps = float(args[i + 1])
         del args[i:i + 2]
+    meas = {}
+    if "--measurements" in args:
+        i = args.index("--measurements")
+        for r in load(args[i + 1]):
+            meas[(int(r["frame"]), r["person"])] = r
+        del args[i:i + 2]
+    json_path = None
+    if "--json" in args:
+        i = args.index("--json")
+        json_path = args[i + 1]
+        del args[i:i + 2]
     truth, est = load(args[0]), load(args[1])
     byframe = {}
     for r in est:
@@ -64,6 +85,9 @@ def main():
     neutral_max = 0.0
     neutral_frames = 0
     rot_err, pos_err = [], []
+    angle_bias = {c: [] for c in ("yaw", "pitch", "roll")}
+    neutral_channel = ""
+    mpairs = {k: ([], []) for k in KEY}
     missing = 0
     scored = 0
     names = [c for c in truth[0].keys() if c not in ("frame", "timestamp_us", "person", "selected", "tx", "ty", "tz",
@@ -85,22 +109,48 @@ def main():
             continue
         pos_err.append(d * 1000.0)
         rot_err.append(max(abs(float(e[c]) - float(t[c])) for c in ("yaw", "pitch", "roll")))
+        for c in angle_bias:
+            angle_bias[c].append(float(e[c]) - float(t[c]))
+        m = meas.get((f, e["person"]))
         for k in KEY:
             if k in t and k in e:
                 pairs[k][0].append(float(t[k]))
                 pairs[k][1].append(float(e[k]))
+                if m is not None and m.get("face_found") == "1":
+                    name, sign = DRIVER[k]
+                    mpairs[k][0].append(float(t[k]))
+                    mpairs[k][1].append(sign * float(m[name]))
         if all(abs(float(t[c])) < 1e-6 for c in names if c in t):
             neutral_frames += 1
-            neutral_max = max(neutral_max, max(float(e[c]) for c in names if c in e))
+            top = max((c for c in names if c in e), key=lambda c: float(e[c]))
+            if float(e[top]) > neutral_max:
+                neutral_max, neutral_channel = float(e[top]), top
+    out = {"scored": scored, "unmatched": missing, "channels": {}}
     print(f"scored truth rows {scored}, unmatched {missing}")
-    print(f"{'channel':14s} {'r':>7s} {'MAE':>7s} {'truth max':>9s}")
+    print(f"{'channel':14s} {'r':>7s} {'MAE':>7s} {'truth max':>9s}" + (f" {'r(meas)':>8s}" if meas else ""))
     for k in KEY:
         a, b = pairs[k]
         mae = sum(abs(x - y) for x, y in zip(a, b)) / len(a) if a else float("nan")
-        print(f"{k:14s} {pearson(a, b):7.3f} {mae:7.3f} {max(a) if a else float('nan'):9.2f}")
-    print(f"neutral frames {neutral_frames}, max weight on them {neutral_max:.3f}")
+        r = pearson(a, b)
+        line = f"{k:14s} {r:7.3f} {mae:7.3f} {max(a) if a else float('nan'):9.2f}"
+        out["channels"][k] = {"r": r, "mae": mae}
+        if meas:
+            rm = pearson(*mpairs[k])
+            out["channels"][k]["r_measurement"] = rm
+            line += f" {rm:8.3f}"
+        print(line)
+    print(f"neutral frames {neutral_frames}, max weight on them {neutral_max:.3f} ({neutral_channel})")
     print(f"position error mm: median {pct(pos_err, 0.5):.1f} p95 {pct(pos_err, 0.95):.1f}")
     print(f"angle error deg (max of yaw/pitch/roll): median {pct(rot_err, 0.5):.2f} p95 {pct(rot_err, 0.95):.2f}")
+    bias = {c: (sum(v) / len(v) if v else float("nan")) for c, v in angle_bias.items()}
+    print("mean angle error deg: " + ", ".join(f"{c} {bias[c]:+.2f}" for c in bias))
+    out.update({"neutral_frames": neutral_frames, "neutral_max": neutral_max, "neutral_channel": neutral_channel,
+                "position_mm_median": pct(pos_err, 0.5), "position_mm_p95": pct(pos_err, 0.95),
+                "angle_deg_median": pct(rot_err, 0.5), "angle_deg_p95": pct(rot_err, 0.95), "angle_bias_deg": bias})
+    if json_path:
+        import json
+        with open(json_path, "w") as f:
+            json.dump(out, f, indent=1)
 
 
 if __name__ == "__main__":
