@@ -71,6 +71,8 @@ struct Stream {
 	uint8_t seq = 0;
 	bool exhausted = false;
 	Clock::time_point dataFrom{}; /* no data before this (sensor start-up) */
+	uint64_t sourceFrames = 0;     /* frames taken from the source (sent or skipped), over the model's life */
+	uint64_t firstSourceFrame = 0; /* the source frame of the first frame since the stream started */
 };
 
 } /* namespace */
@@ -153,6 +155,7 @@ struct DeviceModel::Impl {
 
 	bool idleGate = false;
 	bool idleSinceReply = true;
+	bool alignStarts = false;
 
 	bool connected = true;
 	bool unplugDone = false, stallDone = false;
@@ -313,7 +316,34 @@ struct DeviceModel::Impl {
 		}
 		if (!ts)
 			return false;
+		if (s.framesStarted == 0)
+			s.firstSourceFrame = s.sourceFrames;
+		s.sourceFrames++;
 		s.timestamp = *ts;
+		return true;
+	}
+
+	/*
+	 * Skips the source frames of `s` that the other (running) stream's schedule has already passed:
+	 * the nearest of the other's frame starts, on the 8000/s microframe grid both endpoints share when
+	 * paced. False when the source ran out.
+	 */
+	bool joinOtherStream(Stream &s)
+	{
+		const Stream &o = streams[1 - size_t(s.type)];
+		if (!o.running || o.framesStarted == 0)
+			return true;
+		/* Frame k of a stream starts at microframe floor(k * 800 / 3) after its first frame. */
+		const uint64_t sinceFirst = o.microframe - (o.nextFrameAt - o.framesStarted * 800 / 3);
+		const uint64_t target = o.firstSourceFrame + (sinceFirst * 3 + 400) / 800;
+		while (s.sourceFrames < target) {
+			const bool ok = s.type == StreamType::Depth ? source->nextDepth(depthValues).has_value()
+								   : source->nextRgb(rgb).has_value();
+			if (!ok)
+				return false;
+			s.sourceFrames++;
+			stats.alignSkips[size_t(s.type)]++;
+		}
 		return true;
 	}
 
@@ -340,6 +370,10 @@ struct DeviceModel::Impl {
 			if (s.framesStarted == 0 &&
 			    (replyBytes > 0 || (idleGate && !idleSinceReply) || options.now() < s.dataFrom)) {
 				s.nextFrameAt = mf + 1; /* the 30 fps grid starts with the first frame */
+				return 0;
+			}
+			if (s.framesStarted == 0 && alignStarts && !joinOtherStream(s)) {
+				s.exhausted = true;
 				return 0;
 			}
 			if (!loadFrame(s)) {
@@ -582,6 +616,11 @@ void DeviceModel::setHostIdleGate(bool enabled)
 void DeviceModel::hostIdle()
 {
 	impl_->idleSinceReply = true;
+}
+
+void DeviceModel::setAlignStreamStarts(bool enabled)
+{
+	impl_->alignStarts = enabled;
 }
 
 bool DeviceModel::connected() const

@@ -121,6 +121,7 @@ struct DeviceStats {
 	uint64_t corruptPackets[kNumStreams] = {}; /* fault: corrupt */
 	uint64_t seqGaps[kNumStreams] = {};        /* fault: gap events */
 	uint64_t stallEvents = 0;                  /* fault: stall events */
+	uint64_t alignSkips[kNumStreams] = {};     /* source frames skipped to join the other stream (setAlignStreamStarts) */
 	uint64_t unplugs = 0;
 	uint64_t replugs = 0;
 };
@@ -176,6 +177,15 @@ public:
 	 */
 	void setHostIdleGate(bool enabled);
 	void hostIdle();
+
+	/**
+	 * \brief Paced transports (real-time microframes on both endpoints) enable this: a stream whose
+	 * first frame starts while the other stream runs joins the other's frame schedule, skipping the
+	 * source frames of the time before it started, as the real sensor's streams share one clock. So
+	 * frame k of both streams carries (about) the same timestamp however far apart the streams were
+	 * started; without it, colour started 0.1 s after depth pairs its frame k with depth frame k+3.
+	 */
+	void setAlignStreamStarts(bool enabled);
 
 	/** \brief False between an injected unplug and the replug. */
 	bool connected() const;

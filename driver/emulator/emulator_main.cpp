@@ -182,9 +182,10 @@ int runMain(int argc, char **argv)
 
 	const DeviceStats &s = model->stats();
 	const UmockdevStats &u = kinect->stats();
-	log().info("emulator: COMMAND exited {}; frames sent depth {} colour {}; packets lost {} corrupt {} gaps {}; "
-		   "stalls {} unplugs {} replugs {}; URBs control {} iso {} discarded {}",
-		   run.status, s.framesSent[0], s.framesSent[1], s.lostPackets[0] + s.lostPackets[1],
+	log().info("emulator: COMMAND exited {}; frames sent depth {} colour {} (skipped to align {} / {}); packets "
+		   "lost {} corrupt {} gaps {}; stalls {} unplugs {} replugs {}; URBs control {} iso {} discarded {}",
+		   run.status, s.framesSent[0], s.framesSent[1], s.alignSkips[0], s.alignSkips[1],
+		   s.lostPackets[0] + s.lostPackets[1],
 		   s.corruptPackets[0] + s.corruptPackets[1], s.seqGaps[0] + s.seqGaps[1], s.stallEvents, u.unplugs,
 		   u.replugs, u.controlUrbs, u.isoUrbs, u.discardedUrbs);
 	return run.status;

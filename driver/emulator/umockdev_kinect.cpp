@@ -595,6 +595,7 @@ std::unique_ptr<UmockdevKinect> UmockdevKinect::create(DeviceModel &model, Umock
 	d.model = &model;
 	d.options = options;
 	model.setHostIdleGate(true);
+	model.setAlignStreamStarts(options.pace);
 	d.context = context;
 	/* umockdev attaches the ioctl sockets to the thread-default context. */
 	g_main_context_push_thread_default(context);

@@ -267,6 +267,38 @@ TEST_F(ModelTest, DataStartsAfterTheSensorStartDelay)
 	EXPECT_EQ(p.bytes[3], 0x71);
 }
 
+/* Depth streams alone for 10 frames, then colour starts: with aligned starts (paced transports) its
+ * first frame is the source's frame of that moment, so both streams' timestamps agree. */
+TEST_F(ModelTest, StreamStartedLaterJoinsTheOtherStreamsClock)
+{
+	for (bool align : {false, true}) {
+		make();
+		model_->setAlignStreamStarts(align);
+		startDepth();
+		uint32_t depthTs = 0;
+		for (int slot = 0; slot < 10 * 800 / 3 + 5; slot++) {
+			/* Both endpoints tick once per microframe, as a paced transport fills them. */
+			Packet d = packet(kDepthEndpoint);
+			ASSERT_EQ(packet(kVideoEndpoint).len, 0);
+			if (d.len > 0)
+				depthTs = parsePacketHeader(d.bytes)->timestamp60MHz;
+		}
+		startVideo();
+		std::vector<Packet> v = framePackets(kVideoEndpoint);
+		ASSERT_EQ(v.size(), 162u);
+		const uint32_t videoTs = parsePacketHeader(v[0].bytes)->timestamp60MHz;
+		const int64_t skew = int64_t(videoTs) - int64_t(depthTs);
+		if (align) {
+			EXPECT_LT(std::abs(skew), int64_t(kTicksPerFrame30 / 2)) << skew;
+			EXPECT_EQ(model_->stats().alignSkips[size_t(StreamType::Video)], 10u);
+		} else {
+			EXPECT_NEAR(double(skew), -10.0 * kTicksPerFrame30, kTicksPerFrame30 / 2.0);
+			EXPECT_EQ(model_->stats().alignSkips[size_t(StreamType::Video)], 0u);
+		}
+		EXPECT_EQ(model_->stats().alignSkips[size_t(StreamType::Depth)], 0u);
+	}
+}
+
 TEST_F(ModelTest, ColourIsTheGrbgMosaicOfTheSource)
 {
 	make();
