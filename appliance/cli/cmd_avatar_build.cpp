@@ -64,7 +64,10 @@ int avatarBuild(int argc, char **argv)
 		->check(CLI::IsMember({"aoi", "laplacian"}));
 	app.add_option("--scale", scale, "metres per mesh unit (ICT-FaceKit is in centimetres: 0.01)")->check(CLI::PositiveNumber);
 	app.add_option("--name", name, "avatar name (default: the mesh file's stem)");
-	app.add_option("--iterations", gen.iterations, "AOI iterations (process 1, step 4)")->check(CLI::Range(0, 100));
+	app.add_option("--iterations", gen.iterations, "AOI iterations at most (process 1, step 4)")->check(CLI::Range(0, 100));
+	app.add_option("--convergence", gen.convergenceM,
+		       "stop the AOI iterations once no vertex moves by more, in metres (0: run all --iterations)")
+		->check(CLI::Range(0.0, 1.0));
 	app.add_option("--aoi-steps", gen.aoiPropagationSteps, "displacement propagation sweeps (eq. 12)")->check(CLI::Range(1, 1000));
 	app.add_option("--aoi-scale", gen.aoiScale, "deformation-factor scale s (eq. 13), relative to the largest control move")
 		->check(CLI::PositiveNumber);

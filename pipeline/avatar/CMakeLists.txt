@@ -8,7 +8,8 @@ target_sources(facekiosk_pipeline PRIVATE
 	${CMAKE_CURRENT_SOURCE_DIR}/control_templates.cpp
 	${CMAKE_CURRENT_SOURCE_DIR}/avatar_package.cpp
 	${CMAKE_CURRENT_SOURCE_DIR}/avatar_builder.cpp
-	${CMAKE_CURRENT_SOURCE_DIR}/default_avatars.cpp)
+	${CMAKE_CURRENT_SOURCE_DIR}/default_avatars.cpp
+	${CMAKE_CURRENT_SOURCE_DIR}/blendshape_mixer.cpp)
 target_link_libraries(facekiosk_pipeline PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 if(FACEKIOSK_WITH_OSMESA)
 	target_sources(facekiosk_pipeline PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/avatar_renderer.cpp)

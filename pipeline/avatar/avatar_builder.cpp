@@ -16,8 +16,9 @@ namespace facekiosk::pipeline {
 
 namespace {
 
-/* 10 um: below what any display shows; the global solve moves far vertices by less. */
-constexpr float kSparseThresholdM = 1e-5f;
+/* 50 um, an eighth of a pixel at 1280x720 in the default framing: the global solve moves most of the
+ * head by a few um, which costs mixing time and shows nothing. */
+constexpr float kSparseThresholdM = 5e-5f;
 constexpr int kThreads = 2; /* the kiosk and the build machine have two cores */
 
 bool follows(uint8_t material)
@@ -29,6 +30,104 @@ bool follows(uint8_t material)
 const char *methodName(DeformMethod m)
 {
 	return m == DeformMethod::Aoi ? "aoi" : "laplacian";
+}
+
+/* How far eyeLook* turns the eyeballs: about ARKit's range at weight 1. */
+constexpr double kEyeLookUpDownRad = 25.0 * 3.14159265358979 / 180.0;
+constexpr double kEyeLookInOutRad = 30.0 * 3.14159265358979 / 180.0;
+
+struct Eyeball {
+	int side = 0; /* 0: the subject's right (landmarks 36-41), 1: left (42-47) */
+	std::array<double, 3> centre{};
+	std::vector<uint32_t> vertices;
+};
+
+/*
+ * Eyeballs: components without control points whose bounding box is about a cube and whose centre
+ * lies within an eye's width of that eye's landmarks. Works for any mesh, with or without materials.
+ */
+std::vector<Eyeball> findEyeballs(const Mesh &mesh, const std::array<uint32_t, 68> &landmarks,
+				  const std::vector<bool> &controlled, const std::vector<uint32_t> &componentRoot)
+{
+	const size_t n = mesh.positions.size();
+	struct Box {
+		std::array<double, 3> lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
+		std::vector<uint32_t> vertices;
+	};
+	std::vector<int> boxOf(n, -1);
+	std::vector<Box> boxes;
+	for (size_t v = 0; v < n; ++v) {
+		if (controlled[v])
+			continue;
+		uint32_t r = componentRoot[v];
+		if (boxOf[r] < 0) {
+			boxOf[r] = static_cast<int>(boxes.size());
+			boxes.emplace_back();
+		}
+		Box &b = boxes[boxOf[r]];
+		b.vertices.push_back(static_cast<uint32_t>(v));
+		for (int k = 0; k < 3; ++k) {
+			b.lo[k] = std::min(b.lo[k], static_cast<double>(mesh.positions[v][k]));
+			b.hi[k] = std::max(b.hi[k], static_cast<double>(mesh.positions[v][k]));
+		}
+	}
+	std::vector<Eyeball> eyes;
+	for (int side = 0; side < 2; ++side) {
+		std::array<double, 3> c{0, 0, 0};
+		for (int i = 36 + 6 * side; i < 42 + 6 * side; ++i)
+			for (int k = 0; k < 3; ++k)
+				c[k] += mesh.positions[landmarks[i]][k] / 6.0;
+		const auto &a = mesh.positions[landmarks[36 + 6 * side]], &b = mesh.positions[landmarks[39 + 6 * side]];
+		const double width = std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+		for (Box &box : boxes) {
+			if (box.vertices.size() < 8)
+				continue;
+			std::array<double, 3> ext, ctr;
+			for (int k = 0; k < 3; ++k) {
+				ext[k] = box.hi[k] - box.lo[k];
+				ctr[k] = 0.5 * (box.hi[k] + box.lo[k]);
+			}
+			const double emax = std::max({ext[0], ext[1], ext[2]}), emin = std::min({ext[0], ext[1], ext[2]});
+			const double dist = std::hypot(ctr[0] - c[0], ctr[1] - c[1], ctr[2] - c[2]);
+			if (emin < 0.7 * emax || emax > 2.5 * width || dist > width)
+				continue;
+			eyes.push_back({side, ctr, box.vertices});
+		}
+	}
+	return eyes;
+}
+
+/* The eyeball rotation of an eyeLook* shape: axis (mesh frame: x the subject's left, y up, z out) and angle. */
+bool eyeLookRotation(const std::string &name, int side, std::array<double, 3> &axis, double &angle)
+{
+	const bool left = name.ends_with("_L");
+	if (!name.starts_with("eyeLook") || (left ? 1 : 0) != side || (!left && !name.ends_with("_R")))
+		return false;
+	const double outward = side == 1 ? 1.0 : -1.0; /* the gaze turns towards +x for the left eye's Out */
+	if (name.starts_with("eyeLookUp"))
+		axis = {-1, 0, 0}, angle = kEyeLookUpDownRad;
+	else if (name.starts_with("eyeLookDown"))
+		axis = {1, 0, 0}, angle = kEyeLookUpDownRad;
+	else if (name.starts_with("eyeLookOut"))
+		axis = {0, outward, 0}, angle = kEyeLookInOutRad;
+	else if (name.starts_with("eyeLookIn"))
+		axis = {0, -outward, 0}, angle = kEyeLookInOutRad;
+	else
+		return false;
+	return true;
+}
+
+/* Rodrigues: the displacement of p when turned by `angle` about `axis` (unit) through `centre`. */
+std::array<float, 3> rotationDelta(const std::array<float, 3> &p, const std::array<double, 3> &centre,
+				   const std::array<double, 3> &k, double angle)
+{
+	const double v[3] = {p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]};
+	const double c = std::cos(angle), s = std::sin(angle), kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+	const double kx[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]};
+	std::array<float, 3> d;
+	for (int i = 0; i < 3; ++i)
+		d[i] = static_cast<float>(v[i] * c + kx[i] * s + k[i] * kv * (1 - c) - v[i]);
+	return d;
 }
 
 } /* namespace */
@@ -96,6 +195,8 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 		}
 	}
 
+	const std::vector<Eyeball> eyeballs = findEyeballs(neutral, landmarks, controlled, componentRoot);
+
 	std::array<std::array<float, 3>, 68> lmPos;
 	for (size_t i = 0; i < 68; ++i)
 		lmPos[i] = neutral.positions[landmarks[i]];
@@ -138,6 +239,13 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 				for (uint32_t v : f.vertices)
 					deltas[v] = mean;
 			}
+			for (const Eyeball &e : eyeballs) {
+				std::array<double, 3> axis;
+				double angle = 0;
+				if (eyeLookRotation(t.name, e.side, axis, angle))
+					for (uint32_t v : e.vertices)
+						deltas[v] = rotationDelta(neutral.positions[v], e.centre, axis, angle);
+			}
 			for (size_t v = 0; v < n; ++v) {
 				const auto &dv = deltas[v];
 				if (std::fabs(dv[0]) > kSparseThresholdM || std::fabs(dv[1]) > kSparseThresholdM ||
@@ -153,6 +261,7 @@ std::optional<Avatar> buildAvatar(const Mesh &neutral, const std::array<uint32_t
 	meta["generator"] = "facekiosk avatar-build";
 	meta["method"] = methodName(options.generator.method);
 	meta["iterations"] = options.generator.iterations;
+	meta["convergenceM"] = options.generator.convergenceM;
 	meta["aoiPropagationSteps"] = options.generator.aoiPropagationSteps;
 	meta["aoiControlWeight"] = options.generator.aoiControlWeight;
 	meta["aoiScale"] = options.generator.aoiScale;

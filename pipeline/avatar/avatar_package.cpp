@@ -215,10 +215,14 @@ std::optional<Avatar> readAvatarPackage(const std::filesystem::path &path, std::
 		uint32_t k = 0;
 		if (!r.getString(sh.name) || !r.get(k) || !r.getArray(sh.vertices, k) || !r.getArray(sh.deltasM, k))
 			return fail("malformed avatar package: blendshape records shorter than their counts");
-		for (uint32_t v : sh.vertices)
+		for (size_t j = 0; j < sh.vertices.size(); ++j) {
+			const uint32_t v = sh.vertices[j];
 			if (v >= n)
 				return fail("malformed avatar package: blendshape " + sh.name + " moves vertex " + std::to_string(v) +
 					    " of " + std::to_string(n));
+			if (j > 0 && v <= sh.vertices[j - 1])
+				return fail("malformed avatar package: blendshape " + sh.name + " lists its vertices out of order");
+		}
 	}
 	if (!r.atEnd())
 		return fail("malformed avatar package: trailing bytes after the last blendshape");

@@ -7,15 +7,24 @@
 #include <vector>
 
 #include "pipeline/avatar/avatar_package.h"
+#include "pipeline/avatar/blendshape_mixer.h"
 #include "pipeline/blendshapes.h"
 #include "pipeline/render/renderer.h"
 
 namespace facekiosk::pipeline {
 
+/** \brief Where the blendshapes are mixed: CPU (BlendshapeMixer, the default: measured faster here) or
+ * the vertex shader (Renderer::setMorphTargets). docs/PERFORMANCE.md compares them. */
+enum class MixMode { Cpu, Gpu };
+
+/** \brief The renderer set-up of avatars: straight into the output buffer, back faces culled (the
+ * procedural heads are closed and wound outwards; an imported mesh that is not can pass {}). */
+inline constexpr RendererOptions kAvatarRendererOptions{.readBack = false, .cullBackFaces = true};
+
 /**
  * \brief Draws one avatar each frame: blendshape mixing on the CPU (sparse deltas, normals mixed the
- * same way), head pose, mirror mode and background, into an RGBA buffer. Everything is allocated in
- * create(); setWeights(), setHeadPose() and render() allocate nothing.
+ * same way) or on the GPU, head pose, mirror mode and background, into an RGBA buffer. Everything is
+ * allocated in create(); setWeights(), setHeadPose() and render() allocate nothing.
  *
  * \context Bound to the thread that created it (it owns a GL context).
  */
@@ -23,7 +32,9 @@ class AvatarRenderer
 {
 public:
 	/** \return nullptr on failure (logged) */
-	static std::unique_ptr<AvatarRenderer> create(const Avatar &avatar, int width, int height);
+	static std::unique_ptr<AvatarRenderer> create(const Avatar &avatar, int width, int height,
+						      MixMode mixMode = MixMode::Cpu,
+						      const RendererOptions &rendererOptions = kAvatarRendererOptions);
 
 	/** \brief The channel weights, kBlendshapeNames order; values are clamped to [0, 1]. */
 	void setWeights(const BlendshapeWeights &weights);
@@ -34,7 +45,8 @@ public:
 	/** \brief Camera and lighting; the default frames the head at 0.62 m. */
 	RenderParams &params() { return params_; }
 
-	/** \brief Mix the current weights into the mesh (render() calls it when the weights changed). */
+	/** \brief Mix the current weights into positions() on the CPU (render() calls it when the weights
+	 * changed in MixMode::Cpu; in MixMode::Gpu only callers that want positions() do). */
 	void mix();
 	/** \brief Render into `rgba` (width*height*4 bytes, top row first) and optionally `depthM`. \return 0 or -errno */
 	[[nodiscard]] int render(std::span<uint8_t> rgba, std::span<float> depthM = {});
@@ -45,22 +57,20 @@ public:
 	const std::array<float, 16> &modelToCamera() const { return item_.modelToCamera; }
 	const std::array<uint32_t, 68> &landmarks() const { return landmarks_; }
 
+	/** \brief The position mixer (one shape per channel, kBlendshapeNames order). */
+	const BlendshapeMixer &mixer() const { return *mixer_; }
+
 private:
-	struct Channel {
-		std::vector<uint32_t> vertices;
-		std::vector<std::array<float, 3>> deltasM;
-		std::vector<uint32_t> normalVertices;
-		std::vector<std::array<float, 3>> normalDeltas;
-	};
 	AvatarRenderer() = default;
 
 	std::unique_ptr<Renderer> renderer_;
 	RenderParams params_;
 	DrawItem item_;
 	std::array<uint32_t, 68> landmarks_{};
-	std::vector<std::array<float, 3>> neutral_, neutralNormals_, positions_, normals_;
-	std::array<Channel, kBlendshapeCount> channels_;
+	std::vector<std::array<float, 3>> positions_, normals_;
+	std::unique_ptr<BlendshapeMixer> mixer_, normalMixer_;
 	BlendshapeWeights weights_{};
+	MixMode mixMode_ = MixMode::Cpu;
 	bool dirty_ = true;
 	bool upload_ = false;
 };

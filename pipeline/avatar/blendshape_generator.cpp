@@ -25,7 +25,8 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 using Matrix = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 
 struct Scratch {
-	Matrix rhs, v, l, lp, rhsFree, vFree, target;
+	Matrix rhs, v, vPrev, l, lp, rhsFree, vFree, target;
+	std::vector<double> xyz; /* interleaved working vector of the fused solve */
 	std::vector<std::array<double, 3>> d, dNext;
 	std::vector<uint8_t> inActive;
 	std::vector<uint32_t> active;
@@ -38,6 +39,10 @@ struct BlendshapeGenerator::Impl {
 	SparseMatrix laplacian;  /* M: (M V)_v = sum_i w_i (v_i - v) */
 	SparseMatrix laplacianT;
 	Eigen::SimplicialLDLT<SparseMatrix> solver;
+	/* The factor P A P^T = L D L^T, flattened for the fused three-column solve. */
+	std::vector<int> perm;
+	std::vector<int> lStart, lRow;
+	std::vector<double> lValue, dInv;
 	Matrix v0;               /* neutral positions */
 	Matrix l0;               /* M V0 */
 	Eigen::VectorXd l0Norm;
@@ -58,6 +63,8 @@ struct BlendshapeGenerator::Impl {
 		Scratch w;
 		w.rhs.resize(n, 3);
 		w.v.resize(n, 3);
+		w.vPrev.resize(n, 3);
+		w.xyz.resize(3 * std::max(n, freeVertices.size()));
 		w.l.resize(n, 3);
 		w.lp.resize(n, 3);
 		w.d.resize(n);
@@ -70,7 +77,79 @@ struct BlendshapeGenerator::Impl {
 	}
 	int run(Scratch &w, std::span<const std::array<float, 3>> controlDisplacementM,
 		std::vector<std::array<float, 3>> &deltasM, std::vector<float> *factors) const;
+	void flattenFactor();
+	void solve(const Matrix &b, Matrix &x, std::vector<double> &xyz) const;
 };
+
+/*
+ * Eigen's solve() runs the two triangular solves once per right-hand-side column, reading the
+ * factor six times for an x, y, z solve; this reads it twice, the three columns interleaved.
+ */
+void BlendshapeGenerator::Impl::flattenFactor()
+{
+	const SparseMatrix &l = solver.matrixL().nestedExpression(); /* strictly lower, unit diagonal implied */
+	const size_t rows = static_cast<size_t>(l.rows());
+	perm.assign(rows, 0);
+	const auto &p = solver.permutationP().indices();
+	for (size_t i = 0; i < rows; ++i) {
+		perm[i] = p.size() ? p[static_cast<Eigen::Index>(i)] : static_cast<int>(i);
+	}
+	lStart.assign(rows + 1, 0);
+	lRow.clear();
+	lValue.clear();
+	lRow.reserve(l.nonZeros());
+	lValue.reserve(l.nonZeros());
+	for (Eigen::Index col = 0; col < l.outerSize(); ++col) {
+		for (SparseMatrix::InnerIterator it(l, col); it; ++it) {
+			lRow.push_back(static_cast<int>(it.row()));
+			lValue.push_back(it.value());
+		}
+		lStart[col + 1] = static_cast<int>(lRow.size());
+	}
+	const Eigen::VectorXd d = solver.vectorD();
+	dInv.resize(rows);
+	for (size_t i = 0; i < rows; ++i)
+		dInv[i] = 1.0 / d[static_cast<Eigen::Index>(i)];
+}
+
+void BlendshapeGenerator::Impl::solve(const Matrix &b, Matrix &x, std::vector<double> &xyz) const
+{
+	const size_t rows = perm.size();
+	double *y = xyz.data();
+	for (size_t i = 0; i < rows; ++i)
+		for (int k = 0; k < 3; ++k)
+			y[3 * perm[i] + k] = b(static_cast<Eigen::Index>(i), k);
+	for (size_t j = 0; j < rows; ++j) { /* L y' = y */
+		const double y0 = y[3 * j], y1 = y[3 * j + 1], y2 = y[3 * j + 2];
+		for (int e = lStart[j]; e < lStart[j + 1]; ++e) {
+			double *t = y + 3 * lRow[e];
+			const double v = lValue[e];
+			t[0] -= v * y0;
+			t[1] -= v * y1;
+			t[2] -= v * y2;
+		}
+	}
+	for (size_t j = 0; j < rows; ++j)
+		for (int k = 0; k < 3; ++k)
+			y[3 * j + k] *= dInv[j];
+	for (size_t j = rows; j-- > 0;) { /* L^T y'' = y' */
+		double a0 = y[3 * j], a1 = y[3 * j + 1], a2 = y[3 * j + 2];
+		for (int e = lStart[j]; e < lStart[j + 1]; ++e) {
+			const double *t = y + 3 * lRow[e];
+			const double v = lValue[e];
+			a0 -= v * t[0];
+			a1 -= v * t[1];
+			a2 -= v * t[2];
+		}
+		y[3 * j] = a0;
+		y[3 * j + 1] = a1;
+		y[3 * j + 2] = a2;
+	}
+	x.resize(static_cast<Eigen::Index>(rows), 3);
+	for (size_t i = 0; i < rows; ++i)
+		for (int k = 0; k < 3; ++k)
+			x(static_cast<Eigen::Index>(i), k) = y[3 * perm[i] + k];
+}
 
 namespace {
 
@@ -236,6 +315,7 @@ std::unique_ptr<BlendshapeGenerator> BlendshapeGenerator::create(const Mesh &neu
 	}
 	if (m.solver.info() != Eigen::Success)
 		return fail("the Laplacian system cannot be factorised (degenerate mesh)");
+	m.flattenFactor();
 
 	m.l0 = m.laplacian * m.v0;
 	m.l0Norm = m.l0.rowwise().norm();
@@ -298,7 +378,7 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 				base(m.controls[i], k) += c2 * (m.v0(m.controls[i], k) + controlDisplacementM[i][k]);
 		solve = [&m, &w, &base](const Matrix &lap) {
 			w.rhs = m.laplacianT * lap + base;
-			w.v = m.solver.solve(w.rhs);
+			m.solve(w.rhs, w.v, w.xyz);
 		};
 	} else {
 		w.target.setZero();
@@ -311,7 +391,7 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 		solve = [&m, &w, &base](const Matrix &lap) {
 			for (size_t f = 0; f < m.freeVertices.size(); ++f)
 				w.rhsFree.row(f) = base.row(f) - lap.row(m.freeVertices[f]);
-			w.vFree = m.solver.solve(w.rhsFree);
+			m.solve(w.rhsFree, w.vFree, w.xyz);
 			w.v = w.target;
 			for (size_t f = 0; f < m.freeVertices.size(); ++f)
 				w.v.row(m.freeVertices[f]) = w.vFree.row(f);
@@ -391,7 +471,12 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 				else
 					w.l.row(vtx) = m.l0.row(vtx);
 			}
+			if (m.options.convergenceM > 0)
+				w.vPrev = w.v;
 			solve(w.l);
+			/* Stop once an iteration moves no vertex by more than convergenceM. */
+			if (m.options.convergenceM > 0 && (w.v - w.vPrev).cwiseAbs().maxCoeff() < m.options.convergenceM)
+				break;
 		}
 	}
 	deltasM.resize(m.n);

@@ -19,7 +19,8 @@ enum class DeformMethod {
 
 struct GeneratorOptions {
 	DeformMethod method = DeformMethod::Aoi;
-	int iterations = 5;           /* process 1, step 4 */
+	int iterations = 5;           /* process 1, step 4: at most this many */
+	double convergenceM = 1e-6;   /* stop iterating once no vertex moves by more (0: always `iterations`) */
 	int aoiPropagationSteps = 40; /* Jacobi sweeps of eq. 12: how far an AOI reaches (in rings) */
 	double aoiControlWeight = 10; /* eq. 12: a control neighbour's weight; other neighbours weigh 1 */
 	double aoiScale = 5.0;        /* eq. 13: s = aoiScale / max |control displacement| */

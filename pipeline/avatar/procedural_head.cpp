@@ -482,13 +482,14 @@ void HeadBuilder::buildEye(int side)
 	/* The eyeball: rings of constant angle from the gaze axis, so iris and pupil edges are rings. */
 	const double pupil = 0.17, iris = 0.47;
 	std::vector<double> alphas;
-	for (int i = 1; i <= 8; ++i)
-		alphas.push_back(pupil * i / 8);
-	for (int i = 1; i <= 10; ++i)
-		alphas.push_back(pupil + (iris - pupil) * i / 10);
-	for (int i = 1; i <= 22; ++i)
-		alphas.push_back(iris + (kPi - 0.02 - iris) * i / 22);
-	const int seg = 48;
+	/* Coarse where nothing changes (the pupil disc, the hidden back): every triangle costs a frame. */
+	for (int i = 1; i <= 3; ++i)
+		alphas.push_back(pupil * i / 3);
+	for (int i = 1; i <= 6; ++i)
+		alphas.push_back(pupil + (iris - pupil) * i / 6);
+	for (int i = 1; i <= 14; ++i)
+		alphas.push_back(iris + (kPi - 0.02 - iris) * i / 14);
+	const int seg = 40;
 	uint32_t pole = add({c[0], c[1], c[2] + re}, {0.005f, 0.005f, 0.005f}, Material::Pupil);
 	std::vector<uint32_t> prev;
 	for (size_t a = 0; a < alphas.size(); ++a) {

@@ -37,7 +37,8 @@ namespace {
 	X(glGetUniformLocation) X(glLinkProgram) X(glPixelStorei) X(glReadBuffer) X(glReadPixels) \
 	X(glRenderbufferStorage) X(glShaderSource) X(glUniform1f) X(glUniformMatrix3fv) \
 	X(glUniformMatrix4fv) X(glUseProgram) X(glVertexAttribPointer) X(glViewport) X(glBindAttribLocation) \
-	X(glBindFragDataLocation)
+	X(glBindFragDataLocation) X(glGenTextures) X(glBindTexture) X(glTexBuffer) X(glDeleteTextures) \
+	X(glUniform1fv) X(glUniform1i) X(glVertexAttribIPointer) X(glFrontFace) X(glCullFace)
 
 struct Gl {
 #define FACEKIOSK_GL_MEMBER(name) decltype(&::name) name = nullptr;
@@ -59,7 +60,10 @@ struct Gl {
 	}
 };
 
-constexpr const char *kVertexShader = R"(#version 330 core
+/* Blendshape mixing in the vertex shader (MORPH): per vertex, its entries of the morph texture
+ * buffer, two texels each (position delta + shape index, normal delta). */
+constexpr int kMaxMorphShapes = 128;
+constexpr const char *kVertexShader = R"(
 in vec3 aPosition;
 in vec3 aNormal;
 in vec3 aColor;
@@ -67,15 +71,30 @@ in vec2 aSpecular;
 uniform mat4 uModelToCamera;
 uniform mat3 uNormalToCamera;
 uniform mat4 uProjection;
+#ifdef MORPH
+in uvec2 aMorphRange;
+uniform samplerBuffer uMorphDeltas;
+uniform float uMorphWeights[128];
+#endif
 out vec3 vPosCam;
 out vec3 vNormalCam;
 out vec3 vColor;
 out vec2 vSpecular;
 void main()
 {
-	vec4 p = uModelToCamera * vec4(aPosition, 1.0);
+	vec3 position = aPosition;
+	vec3 normal = aNormal;
+#ifdef MORPH
+	for (uint e = aMorphRange.x; e < aMorphRange.x + aMorphRange.y; ++e) {
+		vec4 d = texelFetch(uMorphDeltas, int(2u * e));
+		float w = uMorphWeights[int(d.w)];
+		position += w * d.xyz;
+		normal += w * texelFetch(uMorphDeltas, int(2u * e + 1u)).xyz;
+	}
+#endif
+	vec4 p = uModelToCamera * vec4(position, 1.0);
 	vPosCam = p.xyz;
-	vNormalCam = uNormalToCamera * aNormal;
+	vNormalCam = uNormalToCamera * normal;
 	vColor = aColor;
 	vSpecular = aSpecular;
 	gl_Position = uProjection * p;
@@ -86,7 +105,7 @@ void main()
  * A key light from the upper left, a fill from the right and a soft rim from behind-above; linear
  * colours are lit, then encoded to sRGB. The second output is the metric depth along the optical axis.
  */
-constexpr const char *kFragmentShader = R"(#version 330 core
+constexpr const char *kFragmentShader = R"(
 in vec3 vPosCam;
 in vec3 vNormalCam;
 in vec3 vColor;
@@ -105,17 +124,29 @@ void main()
 	const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
 	float key = max(dot(n, kKey), 0.0);
 	float fill = max(dot(n, kFill), 0.0);
-	float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.25;
+	float facing = 1.0 - max(dot(n, v), 0.0);
+	float rim = facing * facing * facing * 0.25;
 	float diffuse = 0.22 + 0.78 * key + 0.30 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
 	vec3 h = normalize(kKey + v);
 	float spec = vSpecular.x * pow(max(dot(n, h), 0.0), vSpecular.y) * step(0.0, dot(n, kKey));
 	vec3 c = uLightIntensity * (vColor * diffuse + vec3(spec));
-	fragColor = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+	/* c^(1/2.2) to within 3/255 as s (1.14 - 0.14 s), s = sqrt(c): three pow() were a third of a frame. */
+	vec3 s = sqrt(clamp(c, 0.0, 1.0));
+	fragColor = vec4(s * (1.14 - 0.14 * s), 1.0);
 	fragDepthM = -vPosCam.z;
 }
 )";
 
-enum Attribute : GLuint { kPosition = 0, kNormal = 1, kColor = 2, kSpecular = 3 };
+enum Attribute : GLuint { kPosition = 0, kNormal = 1, kColor = 2, kSpecular = 3, kMorphRange = 4 };
+
+struct Program {
+	GLuint id = 0;
+	GLint uModelToCamera = -1;
+	GLint uNormalToCamera = -1;
+	GLint uProjection = -1;
+	GLint uLightIntensity = -1;
+	GLint uMorphWeights = -1;
+};
 
 struct GpuMesh {
 	GLuint vao = 0;
@@ -125,8 +156,29 @@ struct GpuMesh {
 	GLuint specular = 0;
 	GLuint indices = 0;
 	GLsizei indexCount = 0;
+	GLsizei oneSidedIndexCount = 0; /* the first ones: drawn with back faces culled on request */
 	size_t vertexCount = 0;
+	/* GPU mixing (setMorphTargets) */
+	GLuint morphRange = 0;
+	GLuint morphBuffer = 0;
+	GLuint morphTexture = 0;
+	size_t morphShapes = 0;
+	std::array<float, kMaxMorphShapes> morphWeights{};
 };
+
+/* Surfaces seen from either side: the mouth's inside, teeth, tongue, the lips rolling into the mouth. */
+bool twoSided(uint8_t material)
+{
+	switch (static_cast<Material>(material)) {
+	case Material::MouthInterior:
+	case Material::Teeth:
+	case Material::Tongue:
+	case Material::Lips:
+		return true;
+	default:
+		return false;
+	}
+}
 
 /* Per-vertex normals by area-weighted face normals: used when a mesh comes without normals. */
 void computeNormals(std::span<const std::array<float, 3>> p, std::span<const std::array<uint32_t, 3>> tris,
@@ -153,41 +205,44 @@ void computeNormals(std::span<const std::array<float, 3>> p, std::span<const std
 class OsmesaRenderer : public Renderer
 {
 public:
-	static std::unique_ptr<OsmesaRenderer> create(int maxWidth, int maxHeight);
+	static std::unique_ptr<OsmesaRenderer> create(int maxWidth, int maxHeight, const RendererOptions &options);
 	~OsmesaRenderer() override;
 
 	int addMesh(const Mesh &mesh) override;
 	int updateVertices(int meshId, std::span<const std::array<float, 3>> positions,
 			   std::span<const std::array<float, 3>> normals) override;
+	int setMorphTargets(int meshId, const MorphTargets &targets) override;
+	int setMorphWeights(int meshId, std::span<const float> weights) override;
 	int render(const RenderParams &params, std::span<const DrawItem> items, const RenderOutput &out) override;
 
 private:
 	OsmesaRenderer() = default;
 	int init(int maxWidth, int maxHeight);
-	GLuint compile(GLenum type, const char *source);
+	GLuint compile(GLenum type, const char *prefix, const char *source);
+	int link(Program &p, bool morph);
 	void makeCurrent();
 
 	OSMesaContext context_ = nullptr;
 	std::vector<uint8_t> dummyBuffer_; /* OSMesa wants a bound buffer; we draw into the FBO */
 	Gl gl_;
-	GLuint program_ = 0;
+	Program program_, morphProgram_;
 	GLuint fbo_ = 0;
 	GLuint colorRb_ = 0;
 	GLuint depthMRb_ = 0;
 	GLuint depthRb_ = 0;
-	GLint uModelToCamera_ = -1;
-	GLint uNormalToCamera_ = -1;
-	GLint uProjection_ = -1;
-	GLint uLightIntensity_ = -1;
 	int maxWidth_ = 0;
 	int maxHeight_ = 0;
 	std::vector<GpuMesh> meshes_;
 	std::vector<std::array<float, 3>> normalScratch_;
+	bool directOutput_ = true; /* RendererOptions::readBack = false */
+	bool cullBackFaces_ = false;
 };
 
-std::unique_ptr<OsmesaRenderer> OsmesaRenderer::create(int maxWidth, int maxHeight)
+std::unique_ptr<OsmesaRenderer> OsmesaRenderer::create(int maxWidth, int maxHeight, const RendererOptions &options)
 {
 	std::unique_ptr<OsmesaRenderer> r(new OsmesaRenderer());
+	r->directOutput_ = !options.readBack;
+	r->cullBackFaces_ = options.cullBackFaces;
 	if (r->init(maxWidth, maxHeight) < 0)
 		return nullptr;
 	return r;
@@ -200,10 +255,11 @@ void OsmesaRenderer::makeCurrent()
 		OSMesaMakeCurrent(context_, dummyBuffer_.data(), GL_UNSIGNED_BYTE, 4, 4);
 }
 
-GLuint OsmesaRenderer::compile(GLenum type, const char *source)
+GLuint OsmesaRenderer::compile(GLenum type, const char *prefix, const char *source)
 {
 	GLuint s = gl_.glCreateShader(type);
-	gl_.glShaderSource(s, 1, &source, nullptr);
+	const char *sources[2] = {prefix, source};
+	gl_.glShaderSource(s, 2, sources, nullptr);
 	gl_.glCompileShader(s);
 	GLint ok = 0;
 	gl_.glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
@@ -215,6 +271,48 @@ GLuint OsmesaRenderer::compile(GLenum type, const char *source)
 		return 0;
 	}
 	return s;
+}
+
+int OsmesaRenderer::link(Program &p, bool morph)
+{
+	const char *prefix = morph ? "#version 330 core\n#define MORPH 1\n" : "#version 330 core\n";
+	GLuint vs = compile(GL_VERTEX_SHADER, prefix, kVertexShader);
+	GLuint fs = compile(GL_FRAGMENT_SHADER, prefix, kFragmentShader);
+	if (!vs || !fs)
+		return -EINVAL;
+	p.id = gl_.glCreateProgram();
+	gl_.glAttachShader(p.id, vs);
+	gl_.glAttachShader(p.id, fs);
+	gl_.glBindAttribLocation(p.id, kPosition, "aPosition");
+	gl_.glBindAttribLocation(p.id, kNormal, "aNormal");
+	gl_.glBindAttribLocation(p.id, kColor, "aColor");
+	gl_.glBindAttribLocation(p.id, kSpecular, "aSpecular");
+	if (morph)
+		gl_.glBindAttribLocation(p.id, kMorphRange, "aMorphRange");
+	gl_.glBindFragDataLocation(p.id, 0, "fragColor");
+	gl_.glBindFragDataLocation(p.id, 1, "fragDepthM");
+	gl_.glLinkProgram(p.id);
+	gl_.glDeleteShader(vs);
+	gl_.glDeleteShader(fs);
+	GLint ok = 0;
+	gl_.glGetProgramiv(p.id, GL_LINK_STATUS, &ok);
+	if (!ok) {
+		char info[1024] = {};
+		gl_.glGetProgramInfoLog(p.id, sizeof(info), nullptr, info);
+		log().error("renderer: shader program does not link: {}", info);
+		return -EINVAL;
+	}
+	p.uModelToCamera = gl_.glGetUniformLocation(p.id, "uModelToCamera");
+	p.uNormalToCamera = gl_.glGetUniformLocation(p.id, "uNormalToCamera");
+	p.uProjection = gl_.glGetUniformLocation(p.id, "uProjection");
+	p.uLightIntensity = gl_.glGetUniformLocation(p.id, "uLightIntensity");
+	if (morph) {
+		p.uMorphWeights = gl_.glGetUniformLocation(p.id, "uMorphWeights");
+		gl_.glUseProgram(p.id);
+		gl_.glUniform1i(gl_.glGetUniformLocation(p.id, "uMorphDeltas"), 0);
+		gl_.glUseProgram(0);
+	}
+	return 0;
 }
 
 int OsmesaRenderer::init(int maxWidth, int maxHeight)
@@ -243,34 +341,10 @@ int OsmesaRenderer::init(int maxWidth, int maxHeight)
 	log().debug("renderer: {} / {}", reinterpret_cast<const char *>(gl_.glGetString(GL_RENDERER)),
 		    reinterpret_cast<const char *>(gl_.glGetString(GL_VERSION)));
 
-	GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
-	GLuint fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-	if (!vs || !fs)
-		return -EINVAL;
-	program_ = gl_.glCreateProgram();
-	gl_.glAttachShader(program_, vs);
-	gl_.glAttachShader(program_, fs);
-	gl_.glBindAttribLocation(program_, kPosition, "aPosition");
-	gl_.glBindAttribLocation(program_, kNormal, "aNormal");
-	gl_.glBindAttribLocation(program_, kColor, "aColor");
-	gl_.glBindAttribLocation(program_, kSpecular, "aSpecular");
-	gl_.glBindFragDataLocation(program_, 0, "fragColor");
-	gl_.glBindFragDataLocation(program_, 1, "fragDepthM");
-	gl_.glLinkProgram(program_);
-	gl_.glDeleteShader(vs);
-	gl_.glDeleteShader(fs);
-	GLint ok = 0;
-	gl_.glGetProgramiv(program_, GL_LINK_STATUS, &ok);
-	if (!ok) {
-		char info[1024] = {};
-		gl_.glGetProgramInfoLog(program_, sizeof(info), nullptr, info);
-		log().error("renderer: shader program does not link: {}", info);
-		return -EINVAL;
-	}
-	uModelToCamera_ = gl_.glGetUniformLocation(program_, "uModelToCamera");
-	uNormalToCamera_ = gl_.glGetUniformLocation(program_, "uNormalToCamera");
-	uProjection_ = gl_.glGetUniformLocation(program_, "uProjection");
-	uLightIntensity_ = gl_.glGetUniformLocation(program_, "uLightIntensity");
+	if (int ret = link(program_, false); ret < 0)
+		return ret;
+	if (int ret = link(morphProgram_, true); ret < 0)
+		return ret;
 
 	gl_.glGenFramebuffers(1, &fbo_);
 	gl_.glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -312,14 +386,16 @@ OsmesaRenderer::~OsmesaRenderer()
 	if (gl_.glDeleteBuffers) {
 		makeCurrent();
 		for (GpuMesh &m : meshes_) {
-			GLuint b[5] = {m.positions, m.normals, m.colors, m.specular, m.indices};
-			gl_.glDeleteBuffers(5, b);
+			GLuint b[7] = {m.positions, m.normals, m.colors, m.specular, m.indices, m.morphRange, m.morphBuffer};
+			gl_.glDeleteBuffers(7, b);
+			gl_.glDeleteTextures(1, &m.morphTexture);
 			gl_.glDeleteVertexArrays(1, &m.vao);
 		}
 		GLuint rbs[3] = {colorRb_, depthMRb_, depthRb_};
 		gl_.glDeleteRenderbuffers(3, rbs);
 		gl_.glDeleteFramebuffers(1, &fbo_);
-		gl_.glDeleteProgram(program_);
+		gl_.glDeleteProgram(program_.id);
+		gl_.glDeleteProgram(morphProgram_.id);
 	}
 	OSMesaDestroyContext(context_);
 }
@@ -377,10 +453,23 @@ int OsmesaRenderer::addMesh(const Mesh &mesh)
 	upload(g.normals, normals.data(), n * 12, kNormal, 3, GL_DYNAMIC_DRAW);
 	upload(g.colors, colors.data(), n * 12, kColor, 3, GL_STATIC_DRAW);
 	upload(g.specular, specular.data(), n * 8, kSpecular, 2, GL_STATIC_DRAW);
+	/* One-sided triangles first, then those seen from both sides (the mouth's inside, teeth). */
+	std::vector<std::array<uint32_t, 3>> ordered;
+	ordered.reserve(mesh.triangles.size());
+	for (int pass = 0; pass < 2; ++pass) {
+		for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+			const bool both = !mesh.materials.empty() && t < mesh.materials.size() && twoSided(mesh.materials[t]);
+			if (both == (pass == 1))
+				ordered.push_back(mesh.triangles[t]);
+		}
+		if (pass == 0)
+			g.oneSidedIndexCount = static_cast<GLsizei>(ordered.size() * 3);
+	}
+	if (mesh.materials.empty())
+		g.oneSidedIndexCount = 0; /* no materials: nothing is known to be closed */
 	gl_.glGenBuffers(1, &g.indices);
 	gl_.glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices);
-	gl_.glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.triangles.size() * 12),
-			 mesh.triangles.data(), GL_STATIC_DRAW);
+	gl_.glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(ordered.size() * 12), ordered.data(), GL_STATIC_DRAW);
 	gl_.glBindVertexArray(0);
 	if (GLenum e = gl_.glGetError(); e != GL_NO_ERROR) {
 		log().error("renderer: GL error 0x{:x} uploading a mesh", e);
@@ -405,6 +494,72 @@ int OsmesaRenderer::updateVertices(int meshId, std::span<const std::array<float,
 		gl_.glBindBuffer(GL_ARRAY_BUFFER, g.normals);
 		gl_.glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size_bytes()), normals.data());
 	}
+	return 0;
+}
+
+int OsmesaRenderer::setMorphTargets(int meshId, const MorphTargets &t)
+{
+	if (meshId < 0 || static_cast<size_t>(meshId) >= meshes_.size())
+		return -ENOENT;
+	GpuMesh &g = meshes_[meshId];
+	const size_t entries = t.shape.size();
+	if (t.shapeCount > static_cast<size_t>(kMaxMorphShapes) || t.vertexStart.size() != g.vertexCount + 1 ||
+	    t.positionDeltas.size() != entries || t.normalDeltas.size() != entries || t.vertexStart.back() != entries) {
+		log().error("renderer: morph targets inconsistent ({} shapes, max {}; {} entries; {} offsets for {} vertices)",
+			    t.shapeCount, kMaxMorphShapes, entries, t.vertexStart.size(), g.vertexCount);
+		return -EINVAL;
+	}
+	std::vector<std::array<uint32_t, 2>> range(g.vertexCount);
+	for (size_t v = 0; v < g.vertexCount; ++v) {
+		if (t.vertexStart[v + 1] < t.vertexStart[v])
+			return -EINVAL;
+		range[v] = {t.vertexStart[v], t.vertexStart[v + 1] - t.vertexStart[v]};
+	}
+	std::vector<std::array<float, 4>> texels(entries * 2);
+	for (size_t e = 0; e < entries; ++e) {
+		if (t.shape[e] >= t.shapeCount)
+			return -EINVAL;
+		const auto &d = t.positionDeltas[e], &nd = t.normalDeltas[e];
+		texels[2 * e] = {d[0], d[1], d[2], static_cast<float>(t.shape[e])};
+		texels[2 * e + 1] = {nd[0], nd[1], nd[2], 0.0f};
+	}
+	if (texels.empty())
+		texels.push_back({0, 0, 0, 0}); /* a texture buffer needs storage */
+	makeCurrent();
+	gl_.glBindVertexArray(g.vao);
+	if (!g.morphRange)
+		gl_.glGenBuffers(1, &g.morphRange);
+	gl_.glBindBuffer(GL_ARRAY_BUFFER, g.morphRange);
+	gl_.glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(range.size() * 8), range.data(), GL_STATIC_DRAW);
+	gl_.glEnableVertexAttribArray(kMorphRange);
+	gl_.glVertexAttribIPointer(kMorphRange, 2, GL_UNSIGNED_INT, 0, nullptr);
+	gl_.glBindVertexArray(0);
+	if (!g.morphBuffer)
+		gl_.glGenBuffers(1, &g.morphBuffer);
+	gl_.glBindBuffer(GL_TEXTURE_BUFFER, g.morphBuffer);
+	gl_.glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(texels.size() * 16), texels.data(), GL_STATIC_DRAW);
+	if (!g.morphTexture)
+		gl_.glGenTextures(1, &g.morphTexture);
+	gl_.glBindTexture(GL_TEXTURE_BUFFER, g.morphTexture);
+	gl_.glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, g.morphBuffer);
+	gl_.glBindTexture(GL_TEXTURE_BUFFER, 0);
+	g.morphShapes = t.shapeCount;
+	g.morphWeights.fill(0.0f);
+	if (GLenum e = gl_.glGetError(); e != GL_NO_ERROR) {
+		log().error("renderer: GL error 0x{:x} uploading morph targets", e);
+		return -EIO;
+	}
+	return 0;
+}
+
+int OsmesaRenderer::setMorphWeights(int meshId, std::span<const float> weights)
+{
+	if (meshId < 0 || static_cast<size_t>(meshId) >= meshes_.size())
+		return -ENOENT;
+	GpuMesh &g = meshes_[meshId];
+	if (!g.morphTexture || weights.size() != g.morphShapes)
+		return -EINVAL;
+	std::copy(weights.begin(), weights.end(), g.morphWeights.begin());
 	return 0;
 }
 
@@ -456,40 +611,85 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 		if (it.meshId < 0 || static_cast<size_t>(it.meshId) >= meshes_.size())
 			return -ENOENT;
 
-	makeCurrent();
-	gl_.glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+	/*
+	 * Colour only: draw straight into the caller's buffer, bound as OSMesa's default framebuffer
+	 * (the flush at glFinish is the one copy; no FBO, no glReadPixels). OSMesa's default y-up rows
+	 * put GL row 0 first in memory, which the flipped projection makes the image's top row.
+	 * With metric depth: the FBO with its R32F attachment, read back.
+	 */
+	const bool wantDepth = !out.depthM.empty();
+	const bool direct = !wantDepth && directOutput_;
+	if (direct) {
+		if (!OSMesaMakeCurrent(context_, out.rgba.data(), GL_UNSIGNED_BYTE, cam.width, cam.height)) {
+			log().error("renderer: OSMesaMakeCurrent on the output buffer failed");
+			return -EIO;
+		}
+		gl_.glBindFramebuffer(GL_FRAMEBUFFER, 0);
+	} else {
+		makeCurrent();
+		gl_.glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+		/* The metric-depth attachment costs fill rate: draw into it only when depth is asked for. */
+		const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, static_cast<GLenum>(wantDepth ? GL_COLOR_ATTACHMENT1 : GL_NONE)};
+		gl_.glDrawBuffers(2, bufs);
+	}
 	gl_.glViewport(0, 0, cam.width, cam.height);
 	const float bg[4] = {params.backgroundRgb[0], params.backgroundRgb[1], params.backgroundRgb[2], 1.0f};
 	const float zero[4] = {0, 0, 0, 0};
 	const float one = 1.0f;
-	/* The metric-depth attachment costs fill rate: draw into it only when depth is asked for. */
-	const bool wantDepth = !out.depthM.empty();
-	const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, static_cast<GLenum>(wantDepth ? GL_COLOR_ATTACHMENT1 : GL_NONE)};
-	gl_.glDrawBuffers(2, bufs);
 	gl_.glClearBufferfv(GL_COLOR, 0, bg);
 	if (wantDepth)
 		gl_.glClearBufferfv(GL_COLOR, 1, zero);
 	gl_.glClearBufferfv(GL_DEPTH, 0, &one);
 
-	gl_.glUseProgram(program_);
 	const std::array<float, 16> proj = projection(cam, params.mirror);
-	gl_.glUniformMatrix4fv(uProjection_, 1, GL_FALSE, proj.data());
-	gl_.glUniform1f(uLightIntensity_, params.lightIntensity);
+	for (const Program *p : {&morphProgram_, &program_}) {
+		gl_.glUseProgram(p->id);
+		gl_.glUniformMatrix4fv(p->uProjection, 1, GL_FALSE, proj.data());
+		gl_.glUniform1f(p->uLightIntensity, params.lightIntensity);
+	}
 	for (const DrawItem &it : items) {
 		const GpuMesh &g = meshes_[it.meshId];
+		const Program &p = g.morphTexture ? morphProgram_ : program_;
+		gl_.glUseProgram(p.id);
+		if (g.morphTexture) {
+			gl_.glActiveTexture(GL_TEXTURE0);
+			gl_.glBindTexture(GL_TEXTURE_BUFFER, g.morphTexture);
+			gl_.glUniform1fv(p.uMorphWeights, kMaxMorphShapes, g.morphWeights.data());
+		}
 		const std::array<float, 9> nm = normalMatrix(it.modelToCamera);
-		gl_.glUniformMatrix4fv(uModelToCamera_, 1, GL_FALSE, it.modelToCamera.data());
-		gl_.glUniformMatrix3fv(uNormalToCamera_, 1, GL_FALSE, nm.data());
+		gl_.glUniformMatrix4fv(p.uModelToCamera, 1, GL_FALSE, it.modelToCamera.data());
+		gl_.glUniformMatrix3fv(p.uNormalToCamera, 1, GL_FALSE, nm.data());
 		gl_.glBindVertexArray(g.vao);
-		gl_.glDrawElements(GL_TRIANGLES, g.indexCount, GL_UNSIGNED_INT, nullptr);
+		if (cullBackFaces_ && g.oneSidedIndexCount > 0) {
+			/* Counter-clockwise outside in model space; the row flip of the projection reverses
+			 * the winding on screen, and mirror or a reflecting transform reverse it again. */
+			const float det = nm[0] * (nm[4] * nm[8] - nm[5] * nm[7]) - nm[3] * (nm[1] * nm[8] - nm[2] * nm[7]) +
+					  nm[6] * (nm[1] * nm[5] - nm[2] * nm[4]);
+			const bool flipped = params.mirror != (det < 0);
+			gl_.glFrontFace(flipped ? GL_CCW : GL_CW);
+			gl_.glEnable(GL_CULL_FACE);
+			gl_.glDrawElements(GL_TRIANGLES, g.oneSidedIndexCount, GL_UNSIGNED_INT, nullptr);
+			gl_.glDisable(GL_CULL_FACE);
+			const size_t offset = static_cast<size_t>(g.oneSidedIndexCount) * sizeof(uint32_t);
+			gl_.glDrawElements(GL_TRIANGLES, g.indexCount - g.oneSidedIndexCount, GL_UNSIGNED_INT,
+					   reinterpret_cast<const void *>(offset));
+		} else {
+			gl_.glDrawElements(GL_TRIANGLES, g.indexCount, GL_UNSIGNED_INT, nullptr);
+		}
 	}
 	gl_.glBindVertexArray(0);
 
-	gl_.glReadBuffer(GL_COLOR_ATTACHMENT0);
-	gl_.glReadPixels(0, 0, cam.width, cam.height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
-	if (!out.depthM.empty()) {
-		gl_.glReadBuffer(GL_COLOR_ATTACHMENT1);
-		gl_.glReadPixels(0, 0, cam.width, cam.height, GL_RED, GL_FLOAT, out.depthM.data());
+	if (direct) {
+		/* Waits for llvmpipe's threads and copies the frame into out.rgba; nothing is left to
+		 * flush into that buffer later (OSMesa copies only what was drawn since the last flush). */
+		gl_.glFinish();
+	} else {
+		gl_.glReadBuffer(GL_COLOR_ATTACHMENT0);
+		gl_.glReadPixels(0, 0, cam.width, cam.height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+		if (wantDepth) {
+			gl_.glReadBuffer(GL_COLOR_ATTACHMENT1);
+			gl_.glReadPixels(0, 0, cam.width, cam.height, GL_RED, GL_FLOAT, out.depthM.data());
+		}
 	}
 	if (GLenum e = gl_.glGetError(); e != GL_NO_ERROR) {
 		log().error("renderer: GL error 0x{:x} while rendering", e);
@@ -502,7 +702,12 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 
 std::unique_ptr<Renderer> createRenderer(int maxWidth, int maxHeight)
 {
-	return OsmesaRenderer::create(maxWidth, maxHeight);
+	return OsmesaRenderer::create(maxWidth, maxHeight, RendererOptions{});
+}
+
+std::unique_ptr<Renderer> createRenderer(int maxWidth, int maxHeight, const RendererOptions &options)
+{
+	return OsmesaRenderer::create(maxWidth, maxHeight, options);
 }
 
 } /* namespace facekiosk::pipeline */

@@ -1,9 +1,11 @@
 #pragma once
 
 #include <array>
+#include <cerrno>
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "pipeline/mesh.h"
 
@@ -45,6 +47,28 @@ struct RenderOutput {
 };
 
 /**
+ * \brief Blendshape deltas for mixing in the vertex shader, grouped by vertex: the entries of vertex v
+ * are [vertexStart[v], vertexStart[v + 1]); entry e moves its vertex by weight[shape[e]] * delta.
+ */
+struct MorphTargets {
+	size_t shapeCount = 0;
+	std::vector<uint32_t> vertexStart;               /* vertexCount + 1 offsets */
+	std::vector<uint32_t> shape;                     /* per entry */
+	std::vector<std::array<float, 3>> positionDeltas; /* per entry, metres */
+	std::vector<std::array<float, 3>> normalDeltas;   /* per entry */
+};
+
+struct RendererOptions {
+	/* Render into a framebuffer object and glReadPixels the colour out even when no depth is asked
+	 * for (the pre-2026-12 path, kept to measure against drawing straight into the output buffer). */
+	bool readBack = false;
+	/* Skip the back faces of triangles whose material is one-sided (everything except the mouth's
+	 * inside, teeth, tongue and lips): for closed meshes wound counter-clockwise seen from outside.
+	 * Meshes without materials are always drawn two-sided. */
+	bool cullBackFaces = false;
+};
+
+/**
  * \brief The offscreen renderer interface. The OSMesa backend (render/osmesa_renderer.cpp, the only
  * file that includes GL/osmesa.h) implements it; an EGL-surfaceless backend can replace it.
  *
@@ -60,6 +84,13 @@ public:
 	/** \brief Replace a mesh's vertex positions (and normals if given), e.g. after blendshape mixing. \return 0 or -errno */
 	[[nodiscard]] virtual int updateVertices(int meshId, std::span<const std::array<float, 3>> positions,
 						 std::span<const std::array<float, 3>> normals) = 0;
+	/**
+	 * \brief Mix blendshapes on the GPU for this mesh from now on (positions and normals uploaded by
+	 * addMesh()/updateVertices() are the neutral). \return 0, or -ENOTSUP when the backend cannot
+	 */
+	[[nodiscard]] virtual int setMorphTargets(int /*meshId*/, const MorphTargets & /*targets*/) { return -ENOTSUP; }
+	/** \brief The weights of the mesh's morph targets (shapeCount entries). \return 0 or -errno */
+	[[nodiscard]] virtual int setMorphWeights(int /*meshId*/, std::span<const float> /*weights*/) { return -ENOTSUP; }
 	/** \brief Render the items into `out`. \return 0 or -errno */
 	[[nodiscard]] virtual int render(const RenderParams &params, std::span<const DrawItem> items,
 					 const RenderOutput &out) = 0;
@@ -67,5 +98,6 @@ public:
 
 /** \brief Create the default backend (OSMesa, GL 3.3 core on llvmpipe). \return nullptr on failure, logged */
 std::unique_ptr<Renderer> createRenderer(int maxWidth, int maxHeight);
+std::unique_ptr<Renderer> createRenderer(int maxWidth, int maxHeight, const RendererOptions &options);
 
 } /* namespace facekiosk::pipeline */

@@ -1,4 +1,5 @@
 facekiosk_add_test(avatar-generator SOURCES generator_test.cpp LIBS facekiosk_pipeline LABELS unit)
+facekiosk_add_test(avatar-mixer SOURCES mixer_test.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter LABELS unit)
 facekiosk_add_test(avatar-package SOURCES package_test.cpp LIBS facekiosk_pipeline LABELS unit)
 facekiosk_add_test(avatar-ict SOURCES ict_test.cpp LIBS facekiosk_pipeline LABELS unit TIMEOUT 600)
 if(FACEKIOSK_WITH_OSMESA)

@@ -3,6 +3,7 @@
 
 #include "pipeline/avatar/avatar_builder.h"
 #include "pipeline/avatar/avatar_renderer.h"
+#include "pipeline/avatar/blendshape_mixer.h"
 #include "pipeline/avatar/default_avatars.h"
 
 using namespace facekiosk::pipeline;
@@ -51,7 +52,7 @@ BlendshapeWeights someWeights(int frame)
 	return w;
 }
 
-/* Mixing every channel (all 53 non-zero) of the default avatar. */
+/* Mixing every channel (all 53 non-zero) of the default avatar, positions and normals. */
 void BM_MixAllChannels(benchmark::State &state)
 {
 	auto r = AvatarRenderer::create(ada(), 64, 64);
@@ -62,14 +63,60 @@ void BM_MixAllChannels(benchmark::State &state)
 		benchmark::DoNotOptimize(r->positions().data());
 	}
 	state.counters["vertices"] = static_cast<double>(ada().mesh.positions.size());
+	state.counters["avx2"] = BlendshapeMixer::usesAvx2() ? 1 : 0;
+	state.counters["storedFloats"] = static_cast<double>(r->mixer().storedFloats());
 }
 BENCHMARK(BM_MixAllChannels)->Unit(benchmark::kMicrosecond);
 
-/* One frame: new weights and pose, mix, upload, draw, read back RGBA. */
+/* 67 shapes (the paper's count: ada's 53, then the first 14 again), all non-zero, positions and
+ * normals, straight on BlendshapeMixer. */
+void BM_Mix67(benchmark::State &state)
+{
+	const Avatar &a = ada();
+	BlendshapeMixer positions(a.mesh.positions), normals(a.mesh.normals);
+	for (size_t k = 0; k < 67; ++k) {
+		const AvatarShape &s = a.shapes[k % a.shapes.size()];
+		/* Normal deltas of the same support, a quarter of the position delta: the cost, not the look. */
+		std::vector<std::array<float, 3>> nd(s.deltasM.size());
+		for (size_t i = 0; i < nd.size(); ++i)
+			nd[i] = {0.25f * s.deltasM[i][0], 0.25f * s.deltasM[i][1], 0.25f * s.deltasM[i][2]};
+		if (positions.addShape(s.vertices, s.deltasM) < 0 || normals.addShape(s.vertices, nd) < 0)
+			state.SkipWithError("addShape failed");
+	}
+	std::vector<std::array<float, 3>> outP(a.mesh.positions.size()), outN(a.mesh.positions.size());
+	std::vector<float> w(67);
+	int f = 0;
+	for (auto _ : state) {
+		for (size_t i = 0; i < w.size(); ++i)
+			w[i] = 0.5f + 0.4f * static_cast<float>((i * 7 + f) % 10) / 10.0f;
+		++f;
+		positions.mix(w, outP);
+		normals.mix(w, outN);
+		benchmark::DoNotOptimize(outP.data());
+		benchmark::DoNotOptimize(outN.data());
+	}
+	state.counters["vertices"] = static_cast<double>(a.mesh.positions.size());
+	state.counters["storedFloats"] = static_cast<double>(positions.storedFloats() + normals.storedFloats());
+}
+BENCHMARK(BM_Mix67)->Unit(benchmark::kMicrosecond);
+
+/*
+ * One frame: new weights and pose, mix, upload, draw, RGBA out. The third argument: 0 the default
+ * (CPU mixing, back faces culled, drawn straight into the output buffer); 1 the same with GPU mixing
+ * (vertex shader); 2 the default but FBO + glReadPixels; 3 the default without culling.
+ */
 void BM_RenderFrame(benchmark::State &state)
 {
 	const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
-	auto r = AvatarRenderer::create(ada(), w, h);
+	const int mode = static_cast<int>(state.range(2));
+	RendererOptions options = kAvatarRendererOptions;
+	options.readBack = mode == 2;
+	options.cullBackFaces = mode != 3;
+	auto r = AvatarRenderer::create(ada(), w, h, mode == 1 ? MixMode::Gpu : MixMode::Cpu, options);
+	if (!r) {
+		state.SkipWithError("no renderer");
+		return;
+	}
 	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
 	int f = 0;
 	for (auto _ : state) {
@@ -80,7 +127,33 @@ void BM_RenderFrame(benchmark::State &state)
 			state.SkipWithError("render failed");
 	}
 }
-BENCHMARK(BM_RenderFrame)->Args({1280, 720})->Args({640, 480})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderFrame)
+	->ArgNames({"w", "h", "mode"})
+	->Args({1280, 720, 0})
+	->Args({640, 480, 0})
+	->Args({1280, 720, 1})
+	->Args({640, 480, 1})
+	->Args({1280, 720, 2})
+	->Args({640, 480, 2})
+	->Args({1280, 720, 3})
+	->Args({640, 480, 3})
+	->Unit(benchmark::kMillisecond);
+
+/* The same frame with unchanged weights (no mixing, no upload): the draw alone, CPU-mixing mode. */
+void BM_RenderStatic(benchmark::State &state)
+{
+	const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+	auto r = AvatarRenderer::create(ada(), w, h);
+	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
+	r->setWeights(someWeights(0));
+	int f = 0;
+	for (auto _ : state) {
+		r->setHeadPose(0.01f * (f++ % 20), 0, 0, {0, 0, 0});
+		if (r->render(rgba) < 0)
+			state.SkipWithError("render failed");
+	}
+}
+BENCHMARK(BM_RenderStatic)->Args({1280, 720})->Args({640, 480})->Unit(benchmark::kMillisecond);
 
 } /* namespace */
 

@@ -7,6 +7,7 @@
 
 #include "pipeline/avatar/avatar_renderer.h"
 #include "pipeline/avatar/default_avatars.h"
+#include "pipeline/render/materials.h"
 #include "tests/support/alloc_counter.h"
 
 namespace facekiosk::pipeline {
@@ -112,6 +113,109 @@ TEST(AvatarRender, ExpressionsChangeTheirRegions)
 	EXPECT_LT(project(*r, 54)[1], cornerBefore - 3.0f) << "image y decreases upwards";
 }
 
+double meanAbsDiff(const std::vector<uint8_t> &a, const std::vector<uint8_t> &b)
+{
+	double d = 0;
+	for (size_t i = 0; i < a.size(); ++i)
+		d += std::abs(a[i] - b[i]);
+	return d / static_cast<double>(a.size());
+}
+
+BlendshapeWeights expression()
+{
+	BlendshapeWeights w{};
+	w[*blendshapeIndex("jawOpen")] = 0.7f;
+	w[*blendshapeIndex("mouthSmile_L")] = 0.8f;
+	w[*blendshapeIndex("eyeBlink_R")] = 0.6f;
+	w[*blendshapeIndex("browInnerUp_L")] = 1.0f;
+	return w;
+}
+
+TEST(AvatarRender, GpuMixingAndReadBackMatchTheDefaultPath)
+{
+	auto cpu = AvatarRenderer::create(ada(), kW, kH);
+	auto gpu = AvatarRenderer::create(ada(), kW, kH, MixMode::Gpu);
+	RendererOptions readBack = kAvatarRendererOptions;
+	readBack.readBack = true;
+	auto fbo = AvatarRenderer::create(ada(), kW, kH, MixMode::Cpu, readBack);
+	auto twoSided = AvatarRenderer::create(ada(), kW, kH, MixMode::Cpu, RendererOptions{});
+	ASSERT_TRUE(cpu && gpu && fbo && twoSided);
+	std::vector<uint8_t> a(kW * kH * 4), b(kW * kH * 4), c(kW * kH * 4), d(kW * kH * 4), neutral(kW * kH * 4);
+	ASSERT_EQ(cpu->render(neutral), 0);
+	for (bool mirror : {false, true}) {
+		for (AvatarRenderer *r : {cpu.get(), gpu.get(), fbo.get(), twoSided.get()}) {
+			r->setWeights(expression());
+			r->setHeadPose(mirror ? -0.4f : 0.2f, -0.05f, 0.03f, {0, 0, 0});
+			r->setMirror(mirror);
+		}
+		ASSERT_EQ(cpu->render(a), 0);
+		ASSERT_EQ(gpu->render(b), 0);
+		ASSERT_EQ(fbo->render(c), 0);
+		ASSERT_EQ(twoSided->render(d), 0);
+		const double change = meanAbsDiff(a, neutral);
+		EXPECT_GT(change, 2.0) << "the expression and pose change the picture";
+		EXPECT_LT(meanAbsDiff(a, b), 0.05 * change) << "GPU mixing draws what CPU mixing draws";
+		EXPECT_LT(meanAbsDiff(a, c), 0.01) << "straight into the buffer = FBO + glReadPixels";
+		/* Culling back faces hides nothing that shows: every one-sided surface faces outwards. */
+		EXPECT_LT(meanAbsDiff(a, d), 0.01) << "mirror " << mirror;
+	}
+	/* The GPU path leaves positions() to mix() on request: asked, it agrees with the CPU mixer. */
+	gpu->mix();
+	cpu->mix();
+	EXPECT_EQ(std::vector(gpu->positions().begin(), gpu->positions().end()),
+		  std::vector(cpu->positions().begin(), cpu->positions().end()));
+}
+
+/* The mean position of one eye's pupil vertices (x > 0: the subject's left). */
+std::array<double, 3> pupilCentre(const AvatarRenderer &r, bool left)
+{
+	const Mesh &m = ada().mesh;
+	std::array<double, 3> c{0, 0, 0};
+	int n = 0;
+	for (size_t t = 0; t < m.triangles.size(); ++t) {
+		if (m.materials[t] != static_cast<uint8_t>(Material::Pupil))
+			continue;
+		for (uint32_t v : m.triangles[t]) {
+			if ((m.positions[v][0] > 0) != left)
+				continue;
+			for (int k = 0; k < 3; ++k)
+				c[k] += r.positions()[v][k];
+			++n;
+		}
+	}
+	for (double &x : c)
+		x /= std::max(n, 1);
+	return c;
+}
+
+TEST(AvatarRender, EyeLookTurnsTheEyeballs)
+{
+	auto r = AvatarRenderer::create(ada(), 64, 64);
+	ASSERT_NE(r, nullptr);
+	r->mix();
+	const auto left0 = pupilCentre(*r, true), right0 = pupilCentre(*r, false);
+	struct Case {
+		const char *shape;
+		bool left;
+		int axis;
+		double sign;
+	};
+	/* Mesh frame: x the subject's left, y up. Out turns the left eye to +x, the right eye to -x. */
+	const Case cases[] = {{"eyeLookUp_L", true, 1, 1}, {"eyeLookDown_R", false, 1, -1}, {"eyeLookOut_L", true, 0, 1},
+			      {"eyeLookIn_L", true, 0, -1}, {"eyeLookOut_R", false, 0, -1}, {"eyeLookIn_R", false, 0, 1}};
+	for (const Case &c : cases) {
+		BlendshapeWeights w{};
+		w[*blendshapeIndex(c.shape)] = 1.0f;
+		r->setWeights(w);
+		r->mix();
+		const auto moved = pupilCentre(*r, c.left), other = pupilCentre(*r, !c.left);
+		const auto &before = c.left ? left0 : right0, &otherBefore = c.left ? right0 : left0;
+		/* 25-30 degrees on a 12 mm eyeball: the pupil travels about 5 mm. */
+		EXPECT_GT(c.sign * (moved[c.axis] - before[c.axis]), 0.004) << c.shape;
+		EXPECT_NEAR(other[c.axis], otherBefore[c.axis], 1e-6) << c.shape << " leaves the other eye alone";
+	}
+}
+
 TEST(AvatarRender, MirrorFlipsAndFramesDoNotAllocate)
 {
 	auto r = AvatarRenderer::create(ada(), kW, kH);
@@ -138,6 +242,17 @@ TEST(AvatarRender, MirrorFlipsAndFramesDoNotAllocate)
 		ASSERT_EQ(r->render(a), 0);
 	}
 	EXPECT_EQ(counter.count(), 0u);
+
+	auto gpu = AvatarRenderer::create(ada(), kW, kH, MixMode::Gpu);
+	ASSERT_NE(gpu, nullptr);
+	ASSERT_EQ(gpu->render(a), 0);
+	test::AllocCounter gpuCounter;
+	for (int f = 0; f < 3; ++f) {
+		w[*blendshapeIndex("jawOpen")] = 0.3f * f;
+		gpu->setWeights(w);
+		ASSERT_EQ(gpu->render(a), 0);
+	}
+	EXPECT_EQ(gpuCounter.count(), 0u) << "GPU mixing";
 }
 
 } /* namespace */
