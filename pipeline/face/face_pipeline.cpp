@@ -202,6 +202,7 @@ struct FacePipeline::Impl {
 			t.anchorCount = 0;
 			t.haveFace = false;
 			t.faceFound = false;
+			t.faceBox = PixelRect{};
 			t.sinceDetect = 0;
 			t.measValid = false;
 			t.pnpValid = false;
@@ -404,7 +405,9 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 		return validate();
 	};
 	++t.sinceDetect;
-	if (t.haveFace && t.sinceDetect < options.redetectEveryFrames) {
+	/* With depth the head region says where the face is and validate() checks the fit against it: detect
+	 * again only on loss (HOG costs milliseconds and allocates). RGB-only, also every N frames. */
+	if (t.haveFace && (ctx.depth || t.sinceDetect < options.redetectEveryFrames)) {
 		/* Track: the box follows the last landmarks with the offsets measured at the last detection. */
 		const PixelRect lb = landmarkBounds(t.points);
 		const float lw = float(lb.width()), lh = float(lb.height());
@@ -611,12 +614,29 @@ void FacePipeline::Impl::detectNewFacesRgb() noexcept
 	const GrayView img{gray.data, gray.cols, gray.rows, int(gray.step)};
 	const int n = detector->detectFaces(img, PixelRect{0, 0, gray.cols, gray.rows}, 0.0f, faces);
 	for (int i = 0; i < n; ++i) {
+		const PixelRect &face = faces[size_t(i)];
 		bool known = false;
 		for (const auto &t : tracks)
-			known |= t.active && t.haveFace && iou(t.faceBox, faces[size_t(i)]) > 0.2f;
+			known |= t.active && t.haveFace && iou(t.faceBox, face) > 0.2f;
 		if (known)
 			continue;
-		Track *t = newTrack();
+		/* A face within a face width of where a track had one is that person again (after an occlusion
+		 * or a drifted fit): only a face that no track can claim is a new person. */
+		Track *t = nullptr;
+		float bestPx = 1e9f;
+		for (auto &c : tracks) {
+			if (!c.active || c.faceBox.empty())
+				continue;
+			const float dx = 0.5f * float(c.faceBox.x0 + c.faceBox.x1 - face.x0 - face.x1);
+			const float dy = 0.5f * float(c.faceBox.y0 + c.faceBox.y1 - face.y0 - face.y1);
+			const float d = std::hypot(dx, dy);
+			if (d < float(std::max(c.faceBox.width(), face.width())) && d < bestPx) {
+				bestPx = d;
+				t = &c;
+			}
+		}
+		if (!t)
+			t = newTrack();
 		if (!t)
 			break;
 		if (detector->fit(img, faces[size_t(i)], &t->points)) {

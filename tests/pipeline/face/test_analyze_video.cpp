@@ -1,9 +1,12 @@
 /*
- * The shipped real clips (../shared/data/video) through `facekiosk analyze --video`: it must succeed, write
- * the documented header and a row for (nearly) every frame, flagged degraded (no depth).
+ * The shipped real clips (../shared/data/video) through `facekiosk analyze --video`, whole: it must succeed,
+ * write the documented header and a row for (nearly) every frame, flagged degraded (no depth), and each clip
+ * (one person) must yield exactly one track, also through occlusions and the periodic re-detection.
  */
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -43,15 +46,15 @@ TEST_P(AnalyzeVideo, RunsAndWritesWeights)
 {
 	const auto tmp = facekiosk::test::makeTempDir("analyze-video");
 	const auto csv = tmp / "weights.csv", stats = tmp / "stats.json";
-	/* 60 frames per clip keeps the test short; docs/pipeline.md runs whole clips. */
 	const std::string cmd = facekioskTool().string() + " analyze --video " + (videoDir() / GetParam()).string() +
-				" --out " + csv.string() + " --stats " + stats.string() + " --max-frames 60";
+				" --out " + csv.string() + " --stats " + stats.string();
 	ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
 	std::ifstream in(csv);
 	std::string header;
 	ASSERT_TRUE(std::getline(in, header));
 	EXPECT_EQ(header, expectedHeader());
-	int rows = 0, degraded = 0, selected = 0;
+	int rows = 0, degraded = 0, selected = 0, lastFrame = -1;
+	std::set<std::string> people;
 	std::string line;
 	while (std::getline(in, line)) {
 		std::stringstream ss(line);
@@ -62,6 +65,8 @@ TEST_P(AnalyzeVideo, RunsAndWritesWeights)
 		ASSERT_EQ(cells.size(), 11 + facekiosk::pipeline::kBlendshapeCount);
 		++rows;
 		degraded += cells[10] == "1";
+		people.insert(cells[2]);
+		lastFrame = std::max(lastFrame, std::stoi(cells[0]));
 		selected += cells[3] == "1";
 		for (size_t i = 11; i < cells.size(); ++i) {
 			const double w = std::stod(cells[i]);
@@ -69,7 +74,9 @@ TEST_P(AnalyzeVideo, RunsAndWritesWeights)
 			EXPECT_LE(w, 1.0);
 		}
 	}
-	EXPECT_GE(rows, 30) << "a face in most frames";
+	EXPECT_GE(rows, (lastFrame + 1) * 9 / 10) << "a face in most frames";
+	EXPECT_GE(lastFrame, 60);
+	EXPECT_EQ(people.size(), 1u) << "one person in the clip, so one track";
 	EXPECT_EQ(degraded, rows);
 	EXPECT_GE(selected, rows * 9 / 10);
 	std::ifstream js(stats);
