@@ -17,10 +17,11 @@ server=${2:?usage: prepare.sh WORKDIR USBIP_SERVER}
 build=${3:-}
 mkdir -p "$work"
 : > "$work/timings.txt"
-timed() { # label command...
-	local t0=$SECONDS
-	"${@:2}"
+timed() { # label command... (keeps the command's exit status: callers test it with ||)
+	local t0=$SECONDS rc=0
+	"${@:2}" || rc=$?
 	echo "$1 $((SECONDS - t0)) s" >> "$work/timings.txt"
+	return $rc
 }
 
 if [ -n "${FACEKIOSK_VM_DEB:-}" ]; then
