@@ -69,9 +69,34 @@ void flipHorizontally(std::span<uint8_t> rgba, int w, int h)
 		std::reverse(px + static_cast<size_t>(y) * w, px + static_cast<size_t>(y) * w + w);
 }
 
+void drain(int fd)
+{
+	uint64_t v;
+	(void)!read(fd, &v, sizeof(v));
+}
+
+} /* namespace */
+
+int threadPriority(const Config &config, ThreadRole role)
+{
+	const int p = config.runtime.realtimePriority;
+	if (p <= 0)
+		return 0;
+	switch (role) {
+	case ThreadRole::Usb:
+		return std::min(99, p + 2);
+	case ThreadRole::Main:
+		return std::min(99, p + 1);
+	case ThreadRole::Pipeline:
+	case ThreadRole::Render:
+		break;
+	}
+	return p;
+}
+
 /* Optional SCHED_FIFO for the frame path, so that wake-ups are not delayed by other load (the unit then
  * needs LimitRTPRIO= and no RestrictRealtime=). Failing is not fatal: the kiosk runs at normal priority. */
-void setRealtime(int priority, const char *thread)
+void setThreadRealtime(int priority, const char *thread)
 {
 	if (priority <= 0)
 		return;
@@ -82,14 +107,6 @@ void setRealtime(int priority, const char *thread)
 		log().warn("runtime.realtime_priority: cannot make the {} thread SCHED_FIFO {}: {}, ignoring", thread,
 			   priority, std::strerror(ret));
 }
-
-void drain(int fd)
-{
-	uint64_t v;
-	(void)!read(fd, &v, sizeof(v));
-}
-
-} /* namespace */
 
 App::App(const Config &config, Components components)
 	: config_(config), c_(std::move(components)),
@@ -196,7 +213,7 @@ int App::run()
 	notifier_.status("starting");
 
 	/* The main thread sends the watchdog pings: under load it must not fall behind the frame path. */
-	setRealtime(config_.runtime.realtimePriority, "main");
+	setThreadRealtime(threadPriority(config_, ThreadRole::Main), "main");
 	running_.store(true);
 	pipelineThread_ = std::thread([this] { pipelineThread(); });
 	renderThread_ = std::thread([this] { renderThread(); });
@@ -432,10 +449,12 @@ void App::writeFrameLog() const
 	if (config_.runtime.frameLog.empty())
 		return;
 	std::ofstream out(config_.runtime.frameLog);
-	out << "sequence,captured_ns,pipeline_done_ns,present_ns,latency_ms,state,track_id,avatar\n";
+	out << "sequence,device_timestamp,captured_ns,pipeline_start_ns,pipeline_done_ns,render_start_ns,drawn_ns,"
+	       "present_ns,latency_ms,state,track_id,avatar\n";
 	for (const FrameRecord &r : frameRecords()) {
 		double latencyMs = r.sequence ? double(r.presentNs - r.capturedNs) * 1e-6 : 0.0;
-		out << r.sequence << ',' << r.capturedNs << ',' << r.pipelineDoneNs << ',' << r.presentNs << ','
+		out << r.sequence << ',' << r.deviceTimestamp << ',' << r.capturedNs << ',' << r.pipelineStartNs << ','
+		    << r.pipelineDoneNs << ',' << r.renderStartNs << ',' << r.drawnNs << ',' << r.presentNs << ','
 		    << latencyMs << ',' << stateName(r.state) << ',' << r.trackId << ',' << r.avatar << '\n';
 	}
 	if (!out)
@@ -444,11 +463,17 @@ void App::writeFrameLog() const
 
 void App::pipelineThread()
 {
-	setRealtime(config_.runtime.realtimePriority, "pipeline");
+	setThreadRealtime(threadPriority(config_, ThreadRole::Pipeline), "pipeline");
 	while (running_.load()) {
 		if (!frames_.waitFor(std::chrono::milliseconds(100)))
 			continue;
-		const SensorFrame &frame = frames_.front();
+		SensorFrame &frame = frames_.front();
+		const int64_t startNs = nowNs();
+		/* The USB thread only copied: the conversions run here, on the frames actually used. */
+		if (!c_.source->prepare(frame)) {
+			metrics_.pipelineFailures.fetch_add(1);
+			continue;
+		}
 		for (int r = selectRequests_.exchange(0); r != 0; r += r > 0 ? -1 : 1) {
 			if (r > 0)
 				c_.expression->selectNext();
@@ -467,7 +492,9 @@ void App::pipelineThread()
 				out.selected = 0;
 		}
 		out.sequence = frame.sequence;
+		out.deviceTimestamp = frame.deviceTimestamp;
 		out.capturedNs = frame.capturedNs;
+		out.pipelineStartNs = startNs;
 		out.pipelineDoneNs = nowNs();
 		(void)results_.publish(); /* an unread result overwritten: the renderer was late, counted */
 	}
@@ -475,7 +502,7 @@ void App::pipelineThread()
 
 void App::renderThread()
 {
-	setRealtime(config_.runtime.realtimePriority, "render");
+	setThreadRealtime(threadPriority(config_, ThreadRole::Render), "render");
 	const int w = config_.display.width, h = config_.display.height;
 	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
 	std::vector<std::string> names;
@@ -592,13 +619,18 @@ void App::renderThread()
 			painter.paintStatus(canvas);
 		}
 
+		const int64_t drawn = nowNs();
 		if (c_.display->present(RgbaView{rgba, w, h}) < 0)
 			continue; /* a lost frame, not an error: the next one tries again */
 		int64_t presented = nowNs();
 		FrameRecord &rec = records_[recordCount_.load() % kRecordCapacity];
 		rec.sequence = res ? res->sequence : 0;
+		rec.deviceTimestamp = res ? res->deviceTimestamp : 0;
 		rec.capturedNs = res ? res->capturedNs : 0;
+		rec.pipelineStartNs = res ? res->pipelineStartNs : 0;
 		rec.pipelineDoneNs = res ? res->pipelineDoneNs : 0;
+		rec.renderStartNs = now;
+		rec.drawnNs = drawn;
 		rec.presentNs = presented;
 		rec.state = s;
 		rec.trackId = (s == AppState::Tracking || s == AppState::Switching) ? held.id : -1;

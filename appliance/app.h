@@ -19,6 +19,19 @@
 
 namespace facekiosk::appliance {
 
+/** \brief The threads of the fixed layout (docs/threading.md). */
+enum class ThreadRole { Usb, Main, Pipeline, Render };
+
+/**
+ * \brief The SCHED_FIFO priority of one thread from runtime.realtime_priority P (0: every thread at
+ * normal priority): the USB thread P+2 (it loses iso packets when late), the main thread P+1 (watchdog,
+ * buttons; little work), pipeline and render P. Capped at 99.
+ */
+int threadPriority(const Config &config, ThreadRole role);
+
+/** \brief Make the calling thread SCHED_FIFO `priority` (0: leave it). Failing is logged, not fatal. */
+void setThreadRealtime(int priority, const char *thread);
+
 /** \brief The parts the appliance wires together (real or stand-ins). */
 struct Components {
 	std::unique_ptr<FrameSource> source;
@@ -31,8 +44,12 @@ struct Components {
 /** \brief What happened to one presented frame (the daemon's own per-frame timestamps). */
 struct FrameRecord {
 	uint64_t sequence = 0;     /* sensor frame, 0 for a screen with no sensor frame (starting, no camera) */
+	uint32_t deviceTimestamp = 0; /* the sensor frame's device timestamp (60 MHz) */
 	int64_t capturedNs = 0;
+	int64_t pipelineStartNs = 0; /* the pipeline thread took the frame */
 	int64_t pipelineDoneNs = 0;
+	int64_t renderStartNs = 0;   /* the render thread took the result */
+	int64_t drawnNs = 0;         /* the picture is drawn, before Display::present() */
 	int64_t presentNs = 0;
 	AppState state = AppState::Starting;
 	int trackId = -1;

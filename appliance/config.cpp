@@ -37,11 +37,11 @@ constexpr int64_t kNoMax = 0;
 
 const KeyEntry kKeys[] = {
 	FK_KEY("camera.source", String, kNoMin, kNoMax, kSources, camera.source),
-	FK_KEY("camera.device_index", Int, 0, 15, {}, camera.deviceIndex),
 	FK_KEY("camera.retry_interval_ms", Int, 100, 60000, {}, camera.retryIntervalMs),
 	FK_KEY("camera.led", Bool, kNoMin, kNoMax, {}, camera.led),
 	FK_KEY("camera.tilt_follow", Bool, kNoMin, kNoMax, {}, camera.tiltFollow),
 	FK_KEY("camera.tilt_max_degrees", Int, 0, 27, {}, camera.tiltMaxDegrees),
+	FK_KEY("camera.depth_registered", Bool, kNoMin, kNoMax, {}, camera.depthRegistered),
 	FK_KEY("pipeline.max_people", Int, 1, 8, {}, pipeline.maxPeople),
 	FK_KEY("pipeline.attract_after_ms", Int, 0, 600000, {}, pipeline.attractAfterMs),
 	FK_KEY("pipeline.switching_ms", Int, 0, 10000, {}, pipeline.switchingMs),
@@ -68,8 +68,6 @@ const KeyEntry kKeys[] = {
 	FK_KEY("buttons.fake_path", String, kNoMin, kNoMax, {}, buttons.fakePath),
 	FK_KEY("metrics.textfile", String, kNoMin, kNoMax, {}, metrics.textfile),
 	FK_KEY("metrics.interval_s", Int, 1, 3600, {}, metrics.intervalS),
-	FK_KEY("privacy.record", Bool, kNoMin, kNoMax, {}, privacy.record),
-	FK_KEY("privacy.record_path", String, kNoMin, kNoMax, {}, privacy.recordPath),
 	FK_KEY("runtime.frames", Int, 0, INT64_MAX, {}, runtime.frames),
 	FK_KEY("runtime.duration_s", Int, 0, 31536000, {}, runtime.durationS),
 	FK_KEY("runtime.log_level", String, kNoMin, kNoMax, kLogLevels, runtime.logLevel),
@@ -495,10 +493,6 @@ int validateConfig(const Config &config, std::string *error, std::span<const std
 		return fail(error, "display.file_path: must be set when display.backend is \"file\"");
 	if (config.buttons.backend == "fake" && config.buttons.fakePath.empty())
 		return fail(error, "buttons.fake_path: must be set when buttons.backend is \"fake\"");
-	if (config.privacy.record && config.privacy.recordPath.empty())
-		return fail(error, "privacy.record_path: must be set when privacy.record is true");
-	if (config.privacy.record)
-		return fail(error, "privacy.record: recording is not available in this build (see docs/configuration.md)");
 	return 0;
 }
 

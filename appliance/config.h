@@ -16,11 +16,11 @@ namespace facekiosk::appliance {
 struct Config {
 	struct Camera {
 		std::string source = "kinect";   /* "kinect", "synthetic" (built-in test pattern) */
-		int deviceIndex = 0;
 		int retryIntervalMs = 1000;      /* no-camera retry period */
 		bool led = true;                 /* the Kinect LED shows the state */
 		bool tiltFollow = false;         /* tilt the motor to keep the selected head centred */
 		int tiltMaxDegrees = 15;
+		bool depthRegistered = false;    /* the depth on the wire is already aligned to colour (synthetic recordings) */
 	} camera;
 	struct Pipeline {
 		int maxPeople = 4;
@@ -58,16 +58,12 @@ struct Config {
 		std::string textfile = "/var/lib/prometheus/node-exporter/facekiosk.prom";
 		int intervalS = 10;
 	} metrics;
-	struct Privacy {
-		bool record = false;
-		std::string recordPath;
-	} privacy;
 	struct Runtime {
 		int64_t frames = 0;              /* stop after this many presented frames; 0: run forever */
 		int durationS = 0;               /* stop after this many seconds; 0: run forever */
 		std::string logLevel = "info";
 		std::string frameLog;            /* CSV of per-frame timestamps written at exit; empty: none */
-		int realtimePriority = 0;        /* SCHED_FIFO priority of the pipeline and render threads; 0: off */
+		int realtimePriority = 0;        /* SCHED_FIFO base priority of the frame path (threadPriority()); 0: off */
 	} runtime;
 };
 
@@ -106,8 +102,8 @@ std::optional<std::string> configValueText(const Config &config, std::string_vie
 
 /**
  * \brief Cross-key checks that need the file system: the avatars exist (unless "builtin" or one of
- * `embeddedAvatars`, the default avatars built into the program), recording has a path, the file display
- * has a path. \return 0 or -EINVAL / -ENOENT with one line in `error`
+ * `embeddedAvatars`, the default avatars built into the program), the file display has a path.
+ * \return 0 or -EINVAL / -ENOENT with one line in `error`
  */
 [[nodiscard]] int validateConfig(const Config &config, std::string *error,
 				 std::span<const std::string> embeddedAvatars = {});

@@ -35,7 +35,7 @@ int displayOverrides(const std::string &spec, std::vector<std::string> *override
 int buildComponents(const Config &config, Components *c)
 {
 	if (config.camera.source == "synthetic") {
-		c->source = std::make_unique<SyntheticFrameSource>(30, config.runtime.realtimePriority);
+		c->source = std::make_unique<SyntheticFrameSource>(30, threadPriority(config, ThreadRole::Usb));
 		c->expression = std::make_unique<SyntheticExpressionSource>();
 	} else {
 		c->source = createKinectFrameSource(config);
@@ -94,9 +94,12 @@ int runDaemon(int argc, char **argv)
 	if (demoMode) {
 		if (demo.empty())
 			demo = "facekiosk-demo.avi";
-		/* The embedded default: the synthetic camera (no hardware), the default GL avatar "ada". */
-		overrides = {"camera.source=synthetic", "buttons.backend=none", "metrics.textfile=", "runtime.duration_s=10",
-			     "avatar.names=ada,pip,builtin", "avatar.initial=ada"};
+		/* The embedded default: the synthetic camera (no hardware), the default GL avatar "ada". With
+		 * --set camera.source=kinect it runs on the emulated Kinect replaying the synthetic demo
+		 * recording, whose depth is already registered to colour. */
+		overrides = {"camera.source=synthetic", "camera.depth_registered=true", "buttons.backend=none",
+			     "metrics.textfile=", "runtime.duration_s=10", "avatar.names=ada,pip,builtin",
+			     "avatar.initial=ada"};
 		bool desktop = std::getenv("DISPLAY") || std::getenv("WAYLAND_DISPLAY");
 		if (desktop)
 			overrides.push_back("display.backend=window");

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -11,9 +12,16 @@ namespace facekiosk::appliance {
 /** \brief steady_clock now in nanoseconds: the one clock every per-frame timestamp uses. */
 int64_t nowNs();
 
+/** \brief The largest wire frame a source may copy into a SensorFrame: 11-bit packed depth, 640x480. */
+inline constexpr size_t kMaxWireFrameBytes = 422400;
+
 /**
  * \brief One sensor frame (depth + RGB of the same instant), a mailbox slot allocated once by
  * allocate(). `capturedNs` is the steady_clock time the frame completed on the USB thread.
+ *
+ * A source whose USB thread may only copy (STYLE E3) leaves the frame in wire format: it fills
+ * depthWire/colourWire and sets `wire`; the pipeline thread then calls FrameSource::prepare(), which
+ * converts into depthMm/rgb and clears `wire`.
  */
 struct SensorFrame {
 	uint64_t sequence = 0;
@@ -23,6 +31,10 @@ struct SensorFrame {
 	int height = 0;
 	std::vector<uint16_t> depthMm;  /* width*height */
 	std::vector<uint8_t> rgb;       /* width*height*3 */
+	bool wire = false;              /* depthWire/colourWire hold the frame, not yet converted */
+	size_t depthWireBytes = 0, colourWireBytes = 0;
+	std::vector<uint8_t> depthWire; /* kMaxWireFrameBytes */
+	std::vector<uint8_t> colourWire; /* kMaxWireFrameBytes */
 
 	void allocate(int w, int h)
 	{
@@ -30,6 +42,8 @@ struct SensorFrame {
 		height = h;
 		depthMm.assign(static_cast<size_t>(w) * h, 0);
 		rgb.assign(static_cast<size_t>(w) * h * 3, 0);
+		depthWire.assign(kMaxWireFrameBytes, 0);
+		colourWire.assign(kMaxWireFrameBytes, 0);
 	}
 };
 
@@ -48,6 +62,8 @@ struct Track {
 struct PipelineResult {
 	uint64_t sequence = 0;
 	int64_t capturedNs = 0;
+	uint32_t deviceTimestamp = 0; /* of the sensor frame: ties the result to a recording's truth */
+	int64_t pipelineStartNs = 0;
 	int64_t pipelineDoneNs = 0;
 	std::array<Track, kMaxTracks> tracks{};
 	int count = 0;

@@ -46,6 +46,15 @@ public:
 	[[nodiscard]] virtual int start(Mailbox<SensorFrame> *out, SourceEvents *events) = 0;
 	/** \brief Stop streaming and close the device; joins the USB thread. \context main thread */
 	virtual void stop() = 0;
+	/**
+	 * \brief Convert a frame the USB thread left in wire format (SensorFrame::wire) into depthMm/rgb.
+	 * Hot path: no allocation. \return false when the frame cannot be used (status, not an error)
+	 * \context pipeline thread
+	 */
+	virtual bool prepare(SensorFrame &frame) noexcept
+	{
+		return !frame.wire;
+	}
 	[[nodiscard]] virtual int setLed(LedState) { return -95; /* -EOPNOTSUPP */ }
 	[[nodiscard]] virtual int setTiltDegrees(double) { return -95; }
 	virtual SourceStats stats() const { return {}; }

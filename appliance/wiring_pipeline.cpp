@@ -1,5 +1,6 @@
 /* The vision pipeline and the GL avatars behind the appliance's interfaces. */
 #include <cerrno>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
 
@@ -75,6 +76,13 @@ public:
 		int ret = builtin_.configure(width, height);
 		if (ret < 0)
 			return ret;
+		/*
+		 * One llvmpipe rasteriser thread beside the render thread (docs/threading.md, "Priorities"): the
+		 * draw then needs one core, and the other stays free for the pipeline and the USB thread, so that
+		 * the stages do not stretch each other's times. Set before the first GL context; an operator's
+		 * own LP_NUM_THREADS wins.
+		 */
+		setenv("LP_NUM_THREADS", "1", 0);
 		const std::vector<std::string> defaults = pipeline::defaultAvatarNames();
 		for (const std::string &name : config_.avatar.names) {
 			if (name == "builtin") {

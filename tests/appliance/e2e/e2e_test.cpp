@@ -13,12 +13,11 @@
 #include <cstdlib>
 #include <fstream>
 #include <gtest/gtest.h>
-#include <opencv2/videoio.hpp>
 #include <thread>
 
 #include "appliance/app.h"
 #include "appliance/synthetic.h"
-#include "tests/appliance/support/notify_listener.h"
+#include "tests/appliance/support/e2e_helpers.h"
 #include "tests/support/test_support.h"
 
 using namespace facekiosk::appliance;
@@ -50,9 +49,7 @@ TEST(ApplianceEndToEnd, Scenario)
 
 	facekiosk::test::NotifyListener notify((dir / "notify.sock").string());
 	ASSERT_TRUE(notify.ok());
-	setenv("NOTIFY_SOCKET", notify.path().c_str(), 1);
-	setenv("WATCHDOG_USEC", std::to_string(kWatchdogUsec).c_str(), 1);
-	unsetenv("WATCHDOG_PID");
+	facekiosk::test::exportNotifyEnv(notify, kWatchdogUsec);
 
 	Config config;
 	config.camera.source = "synthetic";
@@ -61,19 +58,13 @@ TEST(ApplianceEndToEnd, Scenario)
 	config.pipeline.switchingMs = 300;
 	config.avatar.directory = (dir / "avatars").string();
 	config.avatar.names = {"builtin", "fox"};
-	config.display.backend = "file";
-	config.display.filePath = (dir / "out.avi").string();
-	config.buttons.backend = "fake";
-	config.buttons.fakePath = (dir / "buttons.fifo").string(); /* in-process: the pipe below is used */
-	config.metrics.textfile = (dir / "facekiosk.prom").string();
-	config.metrics.intervalS = 1;
-	config.runtime.realtimePriority = 10; /* as on the kiosk; refused without privileges (logged) */
+	facekiosk::test::useTestOutputs(config, dir);
 	std::string error;
 	ASSERT_EQ(validateConfig(config, &error), 0) << error;
 
 	ButtonLineNames names{config.buttons.nextPerson, config.buttons.previousPerson, config.buttons.nextAvatar,
 			      config.buttons.restartLearning};
-	auto source = std::make_unique<SyntheticFrameSource>(30, config.runtime.realtimePriority);
+	auto source = std::make_unique<SyntheticFrameSource>(30, threadPriority(config, ThreadRole::Usb));
 	auto expression = std::make_unique<SyntheticExpressionSource>();
 	auto buttons = FakeLineSource::create(names);
 	ASSERT_TRUE(buttons);
@@ -93,23 +84,13 @@ TEST(ApplianceEndToEnd, Scenario)
 	int status = -1;
 	std::thread runner([&] { status = app->run(); });
 
-	auto press = [&](Button b) {
-		ASSERT_EQ(lines->inject(b, false), 0); /* active low: pressed */
-		std::this_thread::sleep_for(80ms);
-		ASSERT_EQ(lines->inject(b, true), 0);
-	};
 
 	/* Steady tracking, with a person switch and an avatar switch a third and two thirds in. */
 	std::this_thread::sleep_for(2s); /* warm-up: threads up, first frames, video file opened */
-	const int64_t steadyStart = now();
-	std::this_thread::sleep_for(std::chrono::seconds(steadyS / 3));
-	const int64_t personPressAt = now();
-	press(Button::NextPerson);
-	std::this_thread::sleep_for(std::chrono::seconds(steadyS / 3));
-	const int64_t avatarPressAt = now();
-	press(Button::NextAvatar);
-	std::this_thread::sleep_for(std::chrono::seconds(steadyS - 2 * (steadyS / 3)));
-	const int64_t steadyEnd = now();
+	const facekiosk::test::SteadyWindow steady = facekiosk::test::runSteadyWindow(*lines, steadyS);
+	ASSERT_EQ(steady.pressStatus, 0);
+	const int64_t steadyStart = steady.startNs, steadyEnd = steady.endNs;
+	const int64_t personPressAt = steady.personPressNs, avatarPressAt = steady.avatarPressNs;
 
 	/* Nobody there: attract; somebody again: tracking. */
 	camera->setPeople(0);
@@ -174,24 +155,12 @@ TEST(ApplianceEndToEnd, Scenario)
 	EXPECT_EQ(wrong, 0);
 
 	/* The person button moved the avatar from visitor 1 to visitor 2; the avatar button to "fox". */
-	int trackBefore = -1, trackAfter = -1, avatarBefore = -1, avatarAfter = -1;
-	bool switching = false;
-	for (const FrameRecord &r : records) {
-		if (r.trackId > 0 && r.presentNs < personPressAt)
-			trackBefore = r.trackId;
-		if (r.trackId > 0 && r.presentNs > personPressAt + 500 * 1000000LL && r.presentNs < avatarPressAt)
-			trackAfter = r.trackId;
-		if (r.presentNs < avatarPressAt)
-			avatarBefore = r.avatar;
-		if (r.presentNs > avatarPressAt + 500 * 1000000LL && r.presentNs < steadyEnd)
-			avatarAfter = r.avatar;
-		switching |= r.state == AppState::Switching;
-	}
-	EXPECT_EQ(trackBefore, 1);
-	EXPECT_EQ(trackAfter, 2);
-	EXPECT_EQ(avatarBefore, 0);
-	EXPECT_EQ(avatarAfter, 1);
-	EXPECT_TRUE(switching);
+	const auto o = facekiosk::test::buttonOutcome(records, personPressAt, avatarPressAt, steadyEnd);
+	EXPECT_EQ(o.trackBefore, 1);
+	EXPECT_EQ(o.trackAfter, 2);
+	EXPECT_EQ(o.avatarBefore, 0);
+	EXPECT_EQ(o.avatarAfter, 1);
+	EXPECT_TRUE(o.switching);
 	EXPECT_EQ(app->metrics().buttonPresses[static_cast<int>(Button::NextPerson)].load(), 1u);
 	EXPECT_EQ(app->metrics().buttonPresses[static_cast<int>(Button::NextAvatar)].load(), 1u);
 
@@ -237,11 +206,8 @@ TEST(ApplianceEndToEnd, Scenario)
 
 	/* The outputs: a video with the frames (complete once the display is closed), the metrics textfile. */
 	app.reset();
-	cv::VideoCapture video((dir / "out.avi").string());
-	ASSERT_TRUE(video.isOpened());
-	EXPECT_GT(video.get(cv::CAP_PROP_FRAME_COUNT), 29.0 * steadyS);
-	std::ifstream prom(dir / "facekiosk.prom");
-	std::string text((std::istreambuf_iterator<char>(prom)), std::istreambuf_iterator<char>());
+	EXPECT_GT(facekiosk::test::videoFrameCount(dir / "out.avi"), 29.0 * steadyS);
+	const std::string text = facekiosk::test::readText(dir / "facekiosk.prom");
 	EXPECT_NE(text.find("facekiosk_camera_reconnects_total 1\n"), std::string::npos) << text;
 	EXPECT_NE(text.find("facekiosk_button_presses_total{button=\"next_person\"} 1\n"), std::string::npos);
 }

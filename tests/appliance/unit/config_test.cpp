@@ -47,6 +47,9 @@ TEST(Config, UnknownKeyNamesKeyAndLine)
 {
 	EXPECT_EQ(parseError("[display]\nfps = 30\nfsp = 30\n"), "k.toml:3: unknown key 'display.fsp'");
 	EXPECT_EQ(parseError("\n[dispaly]\nfps = 30\n"), "k.toml:2: unknown section [dispaly]");
+	/* Not implemented, so not accepted: nothing records camera images, and the first Kinect is used. */
+	EXPECT_EQ(parseError("[privacy]\nrecord = true\n"), "k.toml:1: unknown section [privacy]");
+	EXPECT_EQ(parseError("[camera]\ndevice_index = 1\n"), "k.toml:2: unknown key 'camera.device_index'");
 }
 
 TEST(Config, WrongTypeNamesKeyAndLine)
@@ -75,7 +78,7 @@ TEST(Config, SyntaxErrorHasLine)
 TEST(Config, SyntaxErrorQuotingNewlineStaysOneLine)
 {
 	/* Found by the fuzzer: toml++ quotes the input it saw, here "fal" and a newline. */
-	std::string e = parseError("[privacy]\nrecord = fal\nse\n");
+	std::string e = parseError("[display]\nmirror = fal\nse\n");
 	EXPECT_EQ(e.rfind("k.toml:2: syntax error: ", 0), 0u) << e;
 	EXPECT_EQ(e.find('\n'), std::string::npos) << e;
 	EXPECT_NE(e.find("\\n"), std::string::npos) << e;
@@ -195,4 +198,23 @@ TEST(Config, DocsListEveryKey)
 		std::string row = "| `" + std::string(k.name) + "` | `" + *configValueText(defaults, k.name) + "` |";
 		EXPECT_NE(text.find(row), std::string::npos) << "docs/configuration.md lacks: " << row;
 	}
+}
+
+TEST(Config, DocsListOnlyKnownKeys)
+{
+	/* The other direction: a documented key that the code does not accept is a documentation bug. */
+	std::string text = readFile(facekiosk::test::sourceDir() / "docs/configuration.md");
+	size_t pos = 0, rows = 0;
+	while ((pos = text.find("\n| `", pos)) != std::string::npos) {
+		pos += 4;
+		std::string name = text.substr(pos, text.find('`', pos) - pos);
+		if (name.find('.') == std::string::npos || name.find(' ') != std::string::npos)
+			continue;
+		rows++;
+		bool known = false;
+		for (const KeyInfo &k : configKeys())
+			known |= k.name == name;
+		EXPECT_TRUE(known) << "docs/configuration.md documents an unknown key: " << name;
+	}
+	EXPECT_EQ(rows, configKeys().size());
 }
