@@ -1,6 +1,7 @@
 #include "driver/conversions.h"
 
 #include <cerrno>
+#include <cstring>
 
 #include <opencv2/imgproc.hpp>
 
@@ -55,18 +56,27 @@ int unpackDepth11(std::span<const uint8_t> packed, std::span<uint16_t> out)
 {
 	if (out.size() % 8 || packed.size() < out.size() / 8 * 11)
 		return -EINVAL;
-	/* 8 pixels in 11 bytes, unrolled: the generic loop is ~3x slower on this hot path. */
+	/*
+	 * 8 pixels in 11 bytes (88 bits, MSB first), read as two overlapping big-endian 64-bit words:
+	 * bytes 0-7 hold pixels 0-4, bytes 3-10 pixels 5-7. About 3 instructions per pixel instead of
+	 * the 8-9 of the byte-wise shifts (callgrind), and no read past the 11 bytes.
+	 */
 	const uint8_t *r = packed.data();
 	uint16_t *p = out.data();
 	for (size_t n = out.size() / 8; n; n--, r += 11, p += 8) {
-		p[0] = uint16_t((r[0] << 3) | (r[1] >> 5));
-		p[1] = uint16_t(((r[1] << 6) | (r[2] >> 2)) & 0x7ff);
-		p[2] = uint16_t(((r[2] << 9) | (r[3] << 1) | (r[4] >> 7)) & 0x7ff);
-		p[3] = uint16_t(((r[4] << 4) | (r[5] >> 4)) & 0x7ff);
-		p[4] = uint16_t(((r[5] << 7) | (r[6] >> 1)) & 0x7ff);
-		p[5] = uint16_t(((r[6] << 10) | (r[7] << 2) | (r[8] >> 6)) & 0x7ff);
-		p[6] = uint16_t(((r[8] << 5) | (r[9] >> 3)) & 0x7ff);
-		p[7] = uint16_t(((r[9] << 8) | r[10]) & 0x7ff);
+		uint64_t a, b;
+		std::memcpy(&a, r, 8);
+		std::memcpy(&b, r + 3, 8);
+		a = __builtin_bswap64(a);
+		b = __builtin_bswap64(b);
+		p[0] = uint16_t(a >> 53);
+		p[1] = uint16_t((a >> 42) & 0x7ff);
+		p[2] = uint16_t((a >> 31) & 0x7ff);
+		p[3] = uint16_t((a >> 20) & 0x7ff);
+		p[4] = uint16_t((a >> 9) & 0x7ff);
+		p[5] = uint16_t((b >> 22) & 0x7ff);
+		p[6] = uint16_t((b >> 11) & 0x7ff);
+		p[7] = uint16_t(b & 0x7ff);
 	}
 	return 0;
 }

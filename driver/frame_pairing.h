@@ -12,11 +12,14 @@ namespace facekiosk::driver {
  * are not phase-locked and may arrive skewed by buffering, so each stream keeps its last kHistory
  * unpaired frames and a new frame pairs with the closest unpaired frame of the other stream within
  * `toleranceTicks` (default half a frame period). Each frame pairs at most once. Pure, no allocation.
+ * Arrival order between the streams does not matter: a late consumer that takes a batch of one
+ * stream before the other's, skipping frames, still pairs every pair of which both frames reach it,
+ * as long as a batch is at most kHistory frames (about half a second).
  */
 class FramePairer
 {
 public:
-	static constexpr size_t kHistory = 8;
+	static constexpr size_t kHistory = 16;
 
 	explicit FramePairer(uint64_t toleranceTicks = kTicksPerFrame30 / 2) : tolerance_(toleranceTicks) {}
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <pthread.h>
+#include <sched.h>
 
 #include "driver/log.h"
 
@@ -397,6 +399,14 @@ void KinectDevice::onDeviceArrived()
 
 void KinectDevice::eventLoop()
 {
+	if (options_.eventThreadPriority > 0) {
+		sched_param sp{};
+		sp.sched_priority = std::min(options_.eventThreadPriority, 99);
+		const int ret = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+		if (ret)
+			log().warn("cannot make the USB event thread SCHED_FIFO {}: {}, running at normal priority",
+				   sp.sched_priority, std::strerror(ret));
+	}
 	while (!quit_) {
 		const int ret = transport_->handleEvents(kEventTimeoutMs);
 		if (ret < 0 && ret != -EINTR && ret != -ETIMEDOUT)

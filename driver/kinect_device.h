@@ -24,6 +24,12 @@ struct KinectOptions {
 	/* Generous: libfreenect waits forever; loss is detected by NO_DEVICE, not by these. */
 	unsigned commandTimeoutMs = 5000; /* one camera command, reply polling included */
 	unsigned controlTimeoutMs = 2000; /* one control transfer (the kernel driver uses 500 ms) */
+	/*
+	 * SCHED_FIFO priority (1-99) of the USB event thread, so that other load cannot delay reaping
+	 * (a late reap loses iso packets); 0 keeps the creating thread's policy. Needs CAP_SYS_NICE or
+	 * RLIMIT_RTPRIO; when refused, a warning is logged once and the thread runs at normal priority.
+	 */
+	int eventThreadPriority = 0;
 };
 
 /** \brief A snapshot of one stream's counters (assembly + transfer ring). */

@@ -21,8 +21,6 @@ if(TARGET facekiosk_emulator_umockdev)
 		WRAPPER umockdev-wrapper
 		ENV "ASAN_OPTIONS=verify_asan_link_order=0"
 		LABELS replay TIMEOUT 240)
-	# Paced iso streams under umockdev are timing-sensitive: run alone, not beside another test.
-	set_tests_properties(facekiosk-test-driver-libusb PROPERTIES RUN_SERIAL TRUE)
 endif()
 
 # `facekiosk probe` (the real binary) under facekiosk-emulator, as the README's demo runs it. The JSON

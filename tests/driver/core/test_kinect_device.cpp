@@ -5,6 +5,9 @@
  */
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <pthread.h>
+#include <sched.h>
 #include <thread>
 
 #include "driver/kinect_device.h"
@@ -210,4 +213,59 @@ TEST(KinectDevice, NoDeviceFailsOpenCleanly)
 	run.model->unplug();
 	EXPECT_EQ(run.device->open(), -ENODEV);
 	EXPECT_EQ(run.device->start(), -EINVAL);
+}
+
+namespace {
+
+/* Records the scheduling policy of the thread the frames are delivered on (the USB event thread). */
+class PolicySink : public CheckingSink
+{
+public:
+	std::span<uint8_t> acquire(StreamType stream, size_t bytes) override
+	{
+		sched_param sp{};
+		int policy = -1;
+		if (pthread_getschedparam(pthread_self(), &policy, &sp) == 0) {
+			policy_ = policy;
+			priority_ = sp.sched_priority;
+		}
+		return CheckingSink::acquire(stream, bytes);
+	}
+	std::atomic<int> policy_{-1}, priority_{-1};
+};
+
+} /* namespace */
+
+TEST(KinectDevice, EventThreadRunsAtTheRequestedRealtimePriority)
+{
+	/* Whether this process may use SCHED_FIFO at all (root, CAP_SYS_NICE or RLIMIT_RTPRIO). */
+	bool allowed = false;
+	std::thread([&] {
+		sched_param sp{};
+		sp.sched_priority = 3;
+		allowed = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+	}).join();
+	auto model = emu::DeviceModel::create(std::make_unique<PatternSource>(defaultCalibration()), {});
+	PolicySink sink;
+	KinectOptions ko;
+	ko.eventThreadPriority = 3;
+	auto device = KinectDevice::create(std::make_unique<ModelTransport>(model.get()), &sink, ko);
+	ASSERT_EQ(device->open(), 0);
+	ASSERT_EQ(device->start(), 0);
+	const auto end = std::chrono::steady_clock::now() + 10s;
+	while (sink.okFrames(StreamType::Depth) < 2 && std::chrono::steady_clock::now() < end)
+		std::this_thread::sleep_for(2ms);
+	device->stop();
+	ASSERT_GE(sink.okFrames(StreamType::Depth), 2u);
+	if (allowed) {
+		EXPECT_EQ(sink.policy_, SCHED_FIFO);
+		EXPECT_EQ(sink.priority_, 3);
+	} else {
+		EXPECT_EQ(sink.policy_, SCHED_OTHER); /* refused: a warning, and streaming goes on */
+	}
+	/* The caller's own thread is left alone. */
+	int policy = -1;
+	sched_param sp{};
+	ASSERT_EQ(pthread_getschedparam(pthread_self(), &policy, &sp), 0);
+	EXPECT_EQ(policy, SCHED_OTHER);
 }

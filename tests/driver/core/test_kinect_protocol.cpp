@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cerrno>
+#include <random>
 #include <vector>
 
 #include "driver/kinect_protocol.h"
@@ -222,4 +223,42 @@ TEST(FramePairing, PairsSkewedStreamsByTimestamp)
 	EXPECT_FALSE(p.push(StreamType::Video, 20, 1000 + 3 * kTicksPerFrame30 + kTicksPerFrame30 / 2 + 1));
 	EXPECT_FALSE(p.push(StreamType::Video, 21, 1000));
 	EXPECT_EQ(p.pairs(), 3u);
+}
+
+/*
+ * A late consumer: it takes frames in batches (up to 12 per stream, a latest-wins pool overwriting the
+ * rest), all of one stream's batch before the other's, in either order. Every depth/colour pair whose
+ * two frames both survived is found, and nothing else pairs.
+ */
+TEST(FramePairing, LateConsumerStillPairsEverySurvivingPair)
+{
+	FramePairer p;
+	std::mt19937 rng(7);
+	uint64_t expected = 0;
+	uint64_t k = 0;
+	for (int batch = 0; batch < 40; batch++) {
+		const uint64_t n = 1 + rng() % 12;
+		std::vector<uint64_t> depth, colour;
+		for (uint64_t i = 0; i < n; i++, k++) {
+			const bool d = rng() % 4 != 0, c = rng() % 4 != 0; /* a quarter of each stream skipped */
+			if (d)
+				depth.push_back(k);
+			if (c)
+				colour.push_back(k);
+			expected += d && c;
+		}
+		const bool colourFirst = rng() % 2;
+		for (int pass = 0; pass < 2; pass++) {
+			const bool doColour = (pass == 0) == colourFirst;
+			for (uint64_t f : doColour ? colour : depth) {
+				/* Device clock: colour 0.5 ms after depth, +-0.2 ms of jitter. */
+				const uint64_t ts = 5000000 + f * kTicksPerFrame30 + (doColour ? 30000 + rng() % 24000 - 12000 : 0);
+				auto pair = p.push(doColour ? StreamType::Video : StreamType::Depth, f, ts);
+				if (pair) {
+					EXPECT_EQ(pair->depthSequence, pair->colorSequence);
+				}
+			}
+		}
+	}
+	EXPECT_EQ(p.pairs(), expected);
 }

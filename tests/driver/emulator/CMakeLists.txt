@@ -20,5 +20,3 @@ facekiosk_add_test(facekiosk-test-emulator-cli
 add_dependencies(facekiosk-test-emulator-cli facekiosk-emulator)
 target_compile_definitions(facekiosk-test-emulator-cli PRIVATE EMULATOR="$<TARGET_FILE:facekiosk-emulator>")
 
-# Paced iso streams under umockdev are timing-sensitive: run alone, not beside another test on 2 cores.
-set_tests_properties(facekiosk-test-emulator-libusb PROPERTIES RUN_SERIAL TRUE)
