@@ -389,6 +389,7 @@ void UmockdevKinect::Impl::submit(Node &node, UMockdevIoctlClient *client, UMock
 	if (u->type == USBDEVFS_URB_TYPE_ISO && u->number_of_packets > 0) {
 		/* iso_frame_desc[] trails the struct: drop the short copy and resolve the whole thing. */
 		const gsize full = sizeof(usbdevfs_urb) + gsize(u->number_of_packets) * sizeof(usbdevfs_iso_packet_desc);
+		g_object_unref(ud); /* resolve() returns a new reference (transfer full) */
 		umockdev_ioctl_data_reload(arg, &err);
 		g_clear_error(&err);
 		*reinterpret_cast<gulong *>(arg->data) = addr;
@@ -400,13 +401,19 @@ void UmockdevKinect::Impl::submit(Node &node, UMockdevIoctlClient *client, UMock
 		}
 		u = reinterpret_cast<usbdevfs_urb *>(ud->data);
 	}
-	if (u->buffer_length > 0 &&
-	    !umockdev_ioctl_data_resolve(ud, offsetof(usbdevfs_urb, buffer), gsize(u->buffer_length), &err)) {
-		g_clear_error(&err);
-		umockdev_ioctl_client_complete(client, -1, EFAULT);
-		return;
+	if (u->buffer_length > 0) {
+		/* The URB (`ud`, its parent) keeps the buffer; the reference returned here is ours to drop. */
+		UMockdevIoctlData *buffer =
+			umockdev_ioctl_data_resolve(ud, offsetof(usbdevfs_urb, buffer), gsize(u->buffer_length), &err);
+		if (!buffer) {
+			g_clear_error(&err);
+			g_object_unref(ud);
+			umockdev_ioctl_client_complete(client, -1, EFAULT);
+			return;
+		}
+		g_object_unref(buffer);
 	}
-	node.urbs.push_back({UMOCKDEV_IOCTL_DATA(g_object_ref(ud)), client});
+	node.urbs.push_back({ud, client}); /* the queued URB owns resolve()'s reference */
 	umockdev_ioctl_client_complete(client, 0, 0);
 }
 
@@ -484,6 +491,8 @@ bool UmockdevKinect::Impl::reap(Node &node, UMockdevIoctlClient *client, UMockde
 		umockdev_ioctl_data_set_ptr(out, 0, urb.data);
 	umockdev_ioctl_client_complete(client, out ? 0 : -1, out ? 0 : EFAULT);
 	g_object_unref(urb.data); /* `out` keeps it alive until written back */
+	if (out)
+		g_object_unref(out); /* complete() wrote it back; resolve() returned a new reference */
 	if (!model->connected())
 		checkHotplug();
 	return true;
