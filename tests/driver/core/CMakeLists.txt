@@ -24,12 +24,13 @@ if(TARGET facekiosk_emulator_umockdev)
 endif()
 
 # `facekiosk probe` (the real binary) under facekiosk-emulator, as the README's demo runs it. The JSON
-# keys are sorted, so one regular expression checks completion and the counters together.
+# keys are sorted, so one regular expression checks completion and the counters together. The clean
+# run also needs depth/colour pairs (it printed "pairs 0" while the emulator stamped each stream alone).
 if(TARGET facekiosk AND TARGET facekiosk-emulator)
 	set(probe $<TARGET_FILE:facekiosk> probe --json --timeout 60)
 	add_test(NAME probe-emulator-clean COMMAND facekiosk-emulator --pace -- ${probe} --frames 30)
 	set_tests_properties(probe-emulator-clean PROPERTIES
-		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":0,.*\"frames_depth\":30,\"frames_rgb\":30,\"lost_packets\":0,")
+		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":0,.*\"frames_depth\":30,\"frames_rgb\":30,\"lost_packets\":0,\"pairs\":(1[5-9]|2[0-9]|30),")
 	add_test(NAME probe-emulator-loss COMMAND facekiosk-emulator --faults loss=0.01 -- ${probe} --frames 3)
 	set_tests_properties(probe-emulator-loss PROPERTIES
 		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":[1-9]")
