@@ -81,19 +81,25 @@ void writeMeasurementHeader(std::FILE *out)
 	std::fprintf(out, "frame,person,face_found");
 	for (auto name : pl::kMeasurementNames)
 		std::fprintf(out, ",%.*s", int(name.size()), name.data());
+	for (int i = 0; i < pl::kLandmarkCount; ++i)
+		std::fprintf(out, ",x%d,y%d", i, i);
 	std::fprintf(out, "\n");
 }
 
+/* The measurements, then the frontalised landmarks (head frame x, y in mm). */
 void writeMeasurementRows(std::FILE *out, int64_t frame, const pl::FaceResult &r, const pl::FacePipeline &pipeline)
 {
 	for (int i = 0; i < r.personCount; ++i) {
 		const pl::PersonResult &p = r.people[size_t(i)];
 		const pl::Measurements *m = pipeline.measurements(p.id);
-		if (!m)
+		const pl::Landmarks *lm = pipeline.landmarks(p.id);
+		if (!m || !lm)
 			continue;
 		std::fprintf(out, "%lld,%d,%d", (long long)frame, p.id, p.faceFound ? 1 : 0);
 		for (float v : *m)
 			std::fprintf(out, ",%.5f", v);
+		for (const auto &q : lm->headM)
+			std::fprintf(out, ",%.2f,%.2f", q.x() * 1000.0f, q.y() * 1000.0f);
 		std::fprintf(out, "\n");
 	}
 }
@@ -179,7 +185,7 @@ int writePlot(const std::string &path, const Trace &tr, double fps, const std::s
 }
 
 struct Ablation {
-	std::string estimator = "paper";
+	std::string estimator; /* empty: the pipeline's default (median-trimmed) */
 	bool noWeighting = false, noCompensation = false, noMerging = false;
 };
 
@@ -188,6 +194,8 @@ void applyAblation(const Ablation &a, pl::FacePipelineOptions *o)
 	o->expression.samples.weighting = !a.noWeighting;
 	o->expression.samples.compensation = !a.noCompensation;
 	o->expression.samples.merging = !a.noMerging;
+	if (a.estimator.empty())
+		return;
 	o->expression.estimator = a.estimator == "minmax"	 ? pl::RangeEstimator::RunningMinMax
 				  : a.estimator == "median"	 ? pl::RangeEstimator::MedianDecay
 				  : a.estimator == "median-trimmed" ? pl::RangeEstimator::MedianTrimmed
@@ -366,12 +374,13 @@ int analyze(int argc, char **argv)
 	app.add_option("--cx", options.intrinsics.cx, "principal point x, px (recordings)");
 	app.add_option("--cy", options.intrinsics.cy, "principal point y, px (recordings)");
 	app.add_flag("--rgb-only", options.rgbOnly, "ignore the depth stream (the degraded path)");
-	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax, median or median-trimmed (ablation)")
+	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax, median or median-trimmed (the default)")
 		->check(CLI::IsMember({"paper", "minmax", "median", "median-trimmed"}));
 	app.add_flag("--no-weighting", ablation.noWeighting, "ablation: every sample weighs 1");
 	app.add_flag("--no-compensation", ablation.noCompensation, "ablation: no compensation samples");
 	app.add_flag("--no-merging", ablation.noMerging, "ablation: a full sample set drops its oldest sample");
 	std::string lift = "model";
+	app.add_flag("!--frame-normaliser", options.stableNormaliser, "divide by each frame's inner eye distance (the paper's reading)");
 	app.add_option("--lift", lift, "frontalisation: landmarks lifted onto the posed generic face (model) or to their own depth")
 		->check(CLI::IsMember({"model", "depth"}));
 	app.add_option("--pose-anchor-frames", options.poseAnchorFrames,
@@ -379,6 +388,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--min-span-fraction", options.expression.minSpanFraction, "a learned span never below this share of the prior's");
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
+	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
+	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {

@@ -65,12 +65,12 @@ std::array<MeasurementConfig, kMeasurementCount> ExpressionOptions::defaultMeasu
 	set(M::MouthOpen, RangeKind::UniUp, 0.021f, 0.02f, 0.888f);
 	set(M::MouthWidth, RangeKind::Bi, 1.375f, 0.252f, 0.216f);
 	set(M::LipOffsetX, RangeKind::Bi, 0.0f, 0.168f, 0.168f);
-	set(M::BrowEyeL, RangeKind::Bi, 0.695f, 0.063f, 0.147f);
-	set(M::BrowEyeR, RangeKind::Bi, 0.695f, 0.063f, 0.147f);
-	set(M::BrowInnerL, RangeKind::Bi, 0.720f, 0.048f, 0.118f);
-	set(M::BrowInnerR, RangeKind::Bi, 0.720f, 0.048f, 0.118f);
-	set(M::BrowOuterL, RangeKind::Bi, 0.479f, 0.030f, 0.143f);
-	set(M::BrowOuterR, RangeKind::Bi, 0.479f, 0.030f, 0.143f);
+	set(M::BrowEyeL, RangeKind::Bi, 0.587f, 0.064f, 0.145f);
+	set(M::BrowEyeR, RangeKind::Bi, 0.587f, 0.064f, 0.145f);
+	set(M::BrowInnerL, RangeKind::Bi, 0.588f, 0.046f, 0.079f);
+	set(M::BrowInnerR, RangeKind::Bi, 0.588f, 0.046f, 0.079f);
+	set(M::BrowOuterL, RangeKind::Bi, 0.395f, 0.030f, 0.147f);
+	set(M::BrowOuterR, RangeKind::Bi, 0.395f, 0.030f, 0.147f);
 	set(M::EyelidL, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
 	set(M::EyelidR, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
 	set(M::NostrilL, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
@@ -108,6 +108,9 @@ void ExpressionEstimator::reset()
 		runMin_[size_t(i)] = runMax_[size_t(i)] = runMedian_[size_t(i)] = p.rest;
 	}
 	normalised_.fill(0.0f);
+	noise_.fill(0.0f);
+	last_.fill(0.0f);
+	smoothed_.fill(0.0f);
 	weights_.fill(0.0f);
 	raw_.fill(0.0f);
 	frames_ = 0;
@@ -212,13 +215,28 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight) noex
 
 	for (int i = 0; i < kMeasurementCount; ++i) {
 		const Range &r = ranges_[size_t(i)];
-		const float g = m[size_t(i)];
-		float n = g >= r.rest ? (r.high > r.rest ? (g - r.rest) / (r.high - r.rest) : 0.0f)
-				      : (r.rest > r.low ? (g - r.rest) / (r.rest - r.low) : 0.0f);
-		n = std::clamp(n, -1.0f, 1.0f);
+		const float raw = m[size_t(i)];
+		/* Noise: frame-to-frame steps of a still face are landmark jitter; sigma = 0.886 E|step| for
+		 * Gaussian noise. Expressions move slowly against 30 fps, so they barely enter it. */
+		if (frames_ > 1) {
+			const float step = std::min(std::fabs(raw - last_[size_t(i)]), 6.0f * std::max(noise_[size_t(i)], 1e-4f));
+			noise_[size_t(i)] += options_.noiseRate * (0.886f * step - noise_[size_t(i)]);
+		} else {
+			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
+			smoothed_[size_t(i)] = raw;
+		}
+		last_[size_t(i)] = raw;
+		float &g = smoothed_[size_t(i)];
+		g += options_.measurementSmoothing * (raw - g);
+		/* Within a few noise sigmas of rest reads as rest, then the span is what remains (eq. 8/9). */
+		const float dzUnits = options_.noiseDeadZoneSigmas * noise_[size_t(i)];
+		const float d = g - r.rest;
+		const float span = d >= 0 ? r.high - r.rest : r.rest - r.low;
+		float n = span > dzUnits ? std::max(0.0f, std::fabs(d) - dzUnits) / (span - dzUnits) : 0.0f;
+		n = std::min(n, 1.0f);
 		const float dz = options_.deadZone;
-		const float mag = std::max(0.0f, (std::fabs(n) - dz) / (1.0f - dz));
-		normalised_[size_t(i)] = std::copysign(mag, n);
+		const float mag = std::max(0.0f, (n - dz) / (1.0f - dz));
+		normalised_[size_t(i)] = std::copysign(mag, d);
 	}
 	raw_.fill(0.0f);
 	for (size_t k = 0; k < kDrives.size(); ++k) {

@@ -49,12 +49,16 @@ enum class RangeEstimator { Paper, RunningMinMax, MedianDecay, MedianTrimmed };
 struct ExpressionOptions {
 	SampleSetOptions samples;
 	RangeOptions range;
-	RangeEstimator estimator = RangeEstimator::Paper;
+	RangeEstimator estimator = RangeEstimator::MedianTrimmed; /* docs/ACCURACY.md, the ablation table */
 	float ownWeightStart = 30.0f;  /* sample weight before which only the prior counts (~1 s at 30 fps) */
 	float ownWeightFull = 150.0f;  /* sample weight from which only the person's own ranges count (~5 s) */
 	float minSpanFraction = 0.6f;  /* a learned span never shrinks below this share of the prior span */
 	float deadZone = 0.06f;        /* normalised values below this read as 0 (landmark noise at rest) */
 	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
+	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
+	float noiseDeadZoneSigmas = 3.0f;  /* dead zone around rest in the measurement's own noise sigmas (0: off) */
+	float noiseRate = 0.05f;           /* EMA rate of the noise estimate (frame-to-frame steps) */
+	float noiseInitial = 0.02f;        /* first noise guess, as a share of the prior range */
 	int rangeUpdateInterval = 2;   /* frames between range re-estimations (the bidirectional merge is O(n^2)) */
 	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
 	std::array<MeasurementConfig, kMeasurementCount> measurements = defaultMeasurementConfigs();
@@ -93,6 +97,7 @@ private:
 	std::array<SampleSet, kMeasurementCount> sets_;
 	std::array<Range, kMeasurementCount> ranges_{};
 	std::array<float, kMeasurementCount> normalised_{};
+	std::array<float, kMeasurementCount> noise_{}, last_{}, smoothed_{};
 	/* RunningMinMax / MedianDecay state */
 	std::array<float, kMeasurementCount> runMin_{}, runMax_{}, runMedian_{};
 	std::vector<Sample> scratch_;

@@ -51,6 +51,8 @@ struct Track {
 	Landmarks lm;
 	Measurements meas{};
 	bool measValid = false;
+	float innerEyeM = 0.0f; /* the person's inner eye corner distance, a slow average */
+	int innerEyeFrames = 0;
 	float sampleW = 0.0f;
 	cv::Mat rvec, tvec;
 	bool pnpValid = false;
@@ -205,6 +207,7 @@ struct FacePipeline::Impl {
 			t.faceBox = PixelRect{};
 			t.sinceDetect = 0;
 			t.measValid = false;
+			t.innerEyeFrames = 0;
 			t.pnpValid = false;
 			t.lm.valid = false;
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
@@ -596,7 +599,19 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	t.seen = true;
 	t.lm.pixels = t.points;
 	t.lm.valid = true;
-	t.measValid = computeMeasurements(t.lm, &t.meas);
+	/* Normalise by the person's typical inner eye distance, not this frame's: dlib pulls the inner eye
+	 * corners together by a few percent when the eyes close, which would scale every measurement. */
+	float normaliser = 0.0f;
+	if (options.stableNormaliser) {
+		const float ied = innerEyeDistanceM(t.lm);
+		if (ied > 0.01f && ied < 0.08f) {
+			const float rate = t.innerEyeFrames < 30 ? 1.0f / float(++t.innerEyeFrames) : 0.01f;
+			const float clamped = t.innerEyeFrames > 1 ? std::clamp(ied, 0.95f * t.innerEyeM, 1.05f * t.innerEyeM) : ied;
+			t.innerEyeM += rate * (clamped - t.innerEyeM);
+		}
+		normaliser = t.innerEyeM;
+	}
+	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser);
 	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,

@@ -42,6 +42,9 @@ struct FacePipelineOptions {
 	 * depth (false). A landmark's own Kinect depth is noisy by millimetres, which a turned head rotates
 	 * into the frontal plane where the measurements are taken; the depth still poses the head. */
 	bool liftOnModel = true;
+	/* Divide the measurements by the person's slowly averaged inner eye distance (true) or by each frame's
+	 * (false, the paper's literal reading). */
+	bool stableNormaliser = true;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

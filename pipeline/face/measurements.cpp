@@ -2,7 +2,12 @@
 
 namespace facekiosk::pipeline {
 
-bool computeMeasurements(const Landmarks &lm, Measurements *out) noexcept
+float innerEyeDistanceM(const Landmarks &lm) noexcept
+{
+	return (lm.headM[39].head<2>() - lm.headM[42].head<2>()).norm();
+}
+
+bool computeMeasurements(const Landmarks &lm, Measurements *out, float normaliserM) noexcept
 {
 	/* Frontal-plane coordinates: depth noise along the head's z stays out of the measurements. */
 	auto P = [&](int i) { return Eigen::Vector2f(lm.headM[i].x(), lm.headM[i].y()); };
@@ -13,7 +18,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out) noexcept
 			s += P(i);
 		return Eigen::Vector2f(s / float(to - from + 1));
 	};
-	const float w = dist(39, 42);
+	const float w = normaliserM > 0.0f ? normaliserM : dist(39, 42);
 	if (!(w > 1e-4f))
 		return false;
 	const float inv = 1.0f / w;
@@ -23,12 +28,15 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out) noexcept
 	set(Measurement::MouthOpen, dist(62, 66));
 	set(Measurement::MouthWidth, dist(48, 54));
 	set(Measurement::LipOffsetX, P(57).x() - P(51).x());
-	set(Measurement::BrowEyeL, mean(22, 26).y() - 0.5f * (P(42).y() + P(45).y()));
-	set(Measurement::BrowEyeR, mean(17, 21).y() - 0.5f * (P(36).y() + P(39).y()));
-	set(Measurement::BrowInnerL, P(22).y() - P(42).y());
-	set(Measurement::BrowInnerR, P(21).y() - P(39).y());
-	set(Measurement::BrowOuterL, P(26).y() - P(45).y());
-	set(Measurement::BrowOuterR, P(17).y() - P(36).y());
+	/* Brows against the top of the nose bridge (27), not the eye corners: dlib drags the eye corners down
+	 * when the eyes close, which read as raised brows on every blink. */
+	const float bridge = P(27).y();
+	set(Measurement::BrowEyeL, mean(22, 26).y() - bridge);
+	set(Measurement::BrowEyeR, mean(17, 21).y() - bridge);
+	set(Measurement::BrowInnerL, P(22).y() - bridge);
+	set(Measurement::BrowInnerR, P(21).y() - bridge);
+	set(Measurement::BrowOuterL, P(26).y() - bridge);
+	set(Measurement::BrowOuterR, P(17).y() - bridge);
 	set(Measurement::EyelidL, 0.5f * (dist(43, 47) + dist(44, 46)));
 	set(Measurement::EyelidR, 0.5f * (dist(37, 41) + dist(38, 40)));
 	set(Measurement::NostrilL, P(42).y() - P(35).y());

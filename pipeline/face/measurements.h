@@ -16,12 +16,12 @@ enum class Measurement : int {
 	MouthOpen,   /* |p62 - p66|, inner lips */
 	MouthWidth,  /* |p48 - p54| */
 	LipOffsetX,  /* x(57) - x(51): lower lip sideways against the upper lip (jaw left/right) */
-	BrowEyeL,    /* y(brow centroid 22-26) - y(midpoint of 42, 45) */
-	BrowEyeR,    /* y(brow centroid 17-21) - y(midpoint of 36, 39) */
-	BrowInnerL,  /* y(22) - y(42) */
-	BrowInnerR,  /* y(21) - y(39) */
-	BrowOuterL,  /* y(26) - y(45) */
-	BrowOuterR,  /* y(17) - y(36) */
+	BrowEyeL,    /* y(brow centroid 22-26) - y(27), the top of the nose bridge */
+	BrowEyeR,    /* y(brow centroid 17-21) - y(27) */
+	BrowInnerL,  /* y(22) - y(27) */
+	BrowInnerR,  /* y(21) - y(27) */
+	BrowOuterL,  /* y(26) - y(27) */
+	BrowOuterR,  /* y(17) - y(27) */
 	EyelidL,     /* mean(|p43 - p47|, |p44 - p46|) */
 	EyelidR,     /* mean(|p37 - p41|, |p38 - p40|) */
 	NostrilL,    /* y(42) - y(35) */
@@ -45,7 +45,13 @@ inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNam
 	"halfWidthL", "halfWidthR", "mouthShiftX", "upperLipL", "upperLipR",
 };
 
-/** \brief Compute the measurements from landmarks in the head frame. \return false if degenerate */
-bool computeMeasurements(const Landmarks &landmarks, Measurements *out) noexcept;
+/**
+ * \brief Compute the measurements from landmarks in the head frame, divided by `normaliserM` when it is > 0
+ * (the person's typical inner eye corner distance), else by this frame's |p39 - p42|. \return false if degenerate
+ */
+bool computeMeasurements(const Landmarks &landmarks, Measurements *out, float normaliserM = 0.0f) noexcept;
+
+/** \brief This frame's inner eye corner distance |p39 - p42| in the frontal plane, metres. */
+float innerEyeDistanceM(const Landmarks &landmarks) noexcept;
 
 } /* namespace facekiosk::pipeline */
