@@ -27,6 +27,7 @@ using Matrix = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 struct Scratch {
 	Matrix rhs, v, vPrev, l, lp, rhsFree, vFree, target;
 	std::vector<double> xyz; /* interleaved working vector of the fused solve */
+	size_t solves = 0;
 	std::vector<std::array<double, 3>> d, dNext;
 	std::vector<uint8_t> inActive;
 	std::vector<uint32_t> active;
@@ -334,7 +335,10 @@ std::unique_ptr<BlendshapeGenerator> BlendshapeGenerator::create(const Mesh &neu
 int BlendshapeGenerator::generate(std::span<const std::array<float, 3>> controlDisplacementM,
 				  std::vector<std::array<float, 3>> &deltasM)
 {
-	return impl_->run(impl_->scratch, controlDisplacementM, deltasM, &lastFactors_);
+	impl_->scratch.solves = 0;
+	int ret = impl_->run(impl_->scratch, controlDisplacementM, deltasM, &lastFactors_);
+	solves_ += impl_->scratch.solves;
+	return ret;
 }
 
 int BlendshapeGenerator::generateBatch(std::span<const std::array<std::array<float, 3>, 68>> controls,
@@ -355,9 +359,13 @@ int BlendshapeGenerator::generateBatch(std::span<const std::array<std::array<flo
 	std::vector<std::thread> pool;
 	for (int t = 1; t < threads; ++t)
 		pool.emplace_back(worker, std::ref(scratch[t - 1]));
+	impl_->scratch.solves = 0;
 	worker(impl_->scratch);
 	for (std::thread &t : pool)
 		t.join();
+	solves_ += impl_->scratch.solves;
+	for (const Scratch &w : scratch)
+		solves_ += w.solves;
 	return status;
 }
 
@@ -398,6 +406,7 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 		};
 	}
 	solve(m.l0); /* the plain Laplacian result, and the AOI method's first step */
+	++w.solves;
 
 	if (factors)
 		factors->clear();
@@ -474,6 +483,7 @@ int BlendshapeGenerator::Impl::run(Scratch &w, std::span<const std::array<float,
 			if (m.options.convergenceM > 0)
 				w.vPrev = w.v;
 			solve(w.l);
+			++w.solves;
 			/* Stop once an iteration moves no vertex by more than convergenceM. */
 			if (m.options.convergenceM > 0 && (w.v - w.vPrev).cwiseAbs().maxCoeff() < m.options.convergenceM)
 				break;

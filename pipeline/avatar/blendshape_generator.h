@@ -70,6 +70,8 @@ public:
 	const std::vector<float> &lastDeformationFactors() const { return lastFactors_; }
 	/** \brief Per vertex, whether its connected component holds a control point. */
 	const std::vector<bool> &controlled() const { return controlled_; }
+	/** \brief Back-substitutions so far (one per solve of process 1; fewer when iterations converge). */
+	size_t solveCount() const { return solves_; }
 
 	struct Impl;
 
@@ -77,6 +79,7 @@ private:
 	BlendshapeGenerator() = default;
 	std::unique_ptr<Impl> impl_;
 	std::vector<float> lastFactors_;
+	size_t solves_ = 0;
 	std::vector<bool> controlled_;
 };
 

@@ -206,15 +206,19 @@ void HeadBuilder::buildSkin()
 			/* A superellipse cross-section: flatter over the face than at the back. */
 			const double ex = 1.0;
 			double x = hw * std::copysign(std::pow(std::fabs(sphi), ex), sphi);
-			double z = (cphi > 0 ? p.front : p.back) * std::copysign(std::pow(std::fabs(cphi), ex), cphi) - 0.004;
+			/* Front and back depths blend across the sides: switching at cphi = 0 left a crease
+			 * (a kink in the surface) from the temples past the ears to the jaw. */
+			const double depth = p.back + (p.front - p.back) * smoothstep(-0.45, 0.45, cphi);
+			double z = depth * std::copysign(std::pow(std::fabs(cphi), ex), cphi) - 0.004;
 			double front = smoothstep(-0.15, 0.65, cphi);
 			V3 v{x * sc, p.y * sc, z * sc};
 			v[2] += front * faceRelief(v[0], v[1]);
-			/* Ears: a bump on each side with a hollow in front of its rim. */
-			double side = smoothstep(0.75, 0.95, std::fabs(sphi));
-			double ear = gauss(v[1], z, -0.010 * sc, -0.012 * sc, 0.020 * sc, 0.011 * sc) -
-				     0.45 * gauss(v[1], z, -0.012 * sc, -0.008 * sc, 0.009 * sc, 0.005 * sc);
-			v[0] += std::copysign(0.013 * sc * side * ear, sphi);
+			/* Ears: a low, soft bump on each side, behind the jaw line. A taller, sharper ridge
+			 * reached forward onto the cheek and showed as a crease in three-quarter views. */
+			double side = smoothstep(0.80, 0.97, std::fabs(sphi));
+			double ear = gauss(v[1], z, -0.014 * sc, -0.020 * sc, 0.014 * sc, 0.008 * sc) -
+				     0.35 * gauss(v[1], z, -0.015 * sc, -0.016 * sc, 0.007 * sc, 0.004 * sc);
+			v[0] += std::copysign(0.008 * sc * side * ear, sphi);
 			add(v, s_.skinRgb, Material::Skin);
 		}
 	}
@@ -360,7 +364,8 @@ void HeadBuilder::colourSkin()
 			}
 			/* Hair: above a hairline that drops over the temples to the nape; pushed out for volume. */
 			double line = hl - (hl + 0.055) * smoothstep(0.55, 1.9, aphi) + 0.012 * gauss(aphi, 0, 1.25, 0, 0.2, 1);
-			double hair = smoothstep(line - 0.003, line + 0.004, y);
+			/* A soft hairline: over a few rings, so the grid does not show as steps. */
+			double hair = smoothstep(line - 0.006, line + 0.007, y);
 			double volume = smoothstep(line - 0.004, line + 0.018, y);
 			if (volume > 0) {
 				double streak = 0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c);

@@ -76,10 +76,22 @@ in uvec2 aMorphRange;
 uniform samplerBuffer uMorphDeltas;
 uniform float uMorphWeights[128];
 #endif
+uniform float uLightIntensity;
 out vec3 vPosCam;
 out vec3 vNormalCam;
-out vec3 vColor;
-out vec2 vSpecular;
+out vec3 vLit;
+flat out vec2 vGloss;
+
+/*
+ * A key light from the upper left, a fill from the right and a soft rim from behind-above, lit per
+ * vertex (the avatars' triangles cover a few pixels each, so this looks the same as per pixel at a
+ * fraction of the cost); only glossy materials (eyes, teeth) add their sharp highlight per pixel.
+ */
+const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
+const vec3 kFill = normalize(vec3(0.7, 0.05, 0.55));
+const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
+const float kGlossyShininess = 50.0;
+
 void main()
 {
 	vec3 position = aPosition;
@@ -95,41 +107,47 @@ void main()
 	vec4 p = uModelToCamera * vec4(position, 1.0);
 	vPosCam = p.xyz;
 	vNormalCam = uNormalToCamera * normal;
-	vColor = aColor;
-	vSpecular = aSpecular;
 	gl_Position = uProjection * p;
-}
-)";
 
-/*
- * A key light from the upper left, a fill from the right and a soft rim from behind-above; linear
- * colours are lit, then encoded to sRGB. The second output is the metric depth along the optical axis.
- */
-constexpr const char *kFragmentShader = R"(
-in vec3 vPosCam;
-in vec3 vNormalCam;
-in vec3 vColor;
-in vec2 vSpecular;
-uniform float uLightIntensity;
-out vec4 fragColor;
-out float fragDepthM;
-void main()
-{
 	vec3 n = normalize(vNormalCam);
-	vec3 v = normalize(-vPosCam);
+	vec3 v = normalize(-p.xyz);
 	if (dot(n, v) < 0.0)
 		n = -n; /* two-sided: inner surfaces (mouth interior) are lit from the viewer's side */
-	const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
-	const vec3 kFill = normalize(vec3(0.7, 0.05, 0.55));
-	const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
 	float key = max(dot(n, kKey), 0.0);
 	float fill = max(dot(n, kFill), 0.0);
 	float facing = 1.0 - max(dot(n, v), 0.0);
 	float rim = facing * facing * facing * 0.25;
 	float diffuse = 0.22 + 0.78 * key + 0.30 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
-	vec3 h = normalize(kKey + v);
-	float spec = vSpecular.x * pow(max(dot(n, h), 0.0), vSpecular.y) * step(0.0, dot(n, kKey));
-	vec3 c = uLightIntensity * (vColor * diffuse + vec3(spec));
+	bool glossy = aSpecular.y >= kGlossyShininess;
+	float spec = 0.0;
+	if (!glossy)
+		spec = aSpecular.x * pow(max(dot(n, normalize(kKey + v)), 0.0), aSpecular.y) * step(0.0, dot(n, kKey));
+	vLit = uLightIntensity * (aColor * diffuse + vec3(spec));
+	vGloss = glossy ? aSpecular : vec2(0.0);
+}
+)";
+
+/* Linear colour encoded to sRGB; the second output is the metric depth along the optical axis. */
+constexpr const char *kFragmentShader = R"(
+in vec3 vPosCam;
+in vec3 vNormalCam;
+in vec3 vLit;
+flat in vec2 vGloss;
+uniform float uLightIntensity;
+out vec4 fragColor;
+out float fragDepthM;
+const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
+void main()
+{
+	vec3 c = vLit;
+	if (vGloss.x > 0.0) {
+		vec3 n = normalize(vNormalCam);
+		vec3 v = normalize(-vPosCam);
+		if (dot(n, v) < 0.0)
+			n = -n;
+		float spec = vGloss.x * pow(max(dot(n, normalize(kKey + v)), 0.0), vGloss.y) * step(0.0, dot(n, kKey));
+		c += vec3(uLightIntensity * spec);
+	}
 	/* c^(1/2.2) to within 3/255 as s (1.14 - 0.14 s), s = sqrt(c): three pow() were a third of a frame. */
 	vec3 s = sqrt(clamp(c, 0.0, 1.0));
 	fragColor = vec4(s * (1.14 - 0.14 * s), 1.0);

@@ -34,6 +34,8 @@ const std::vector<Expression> kExpressions = {
 		      {"browOuterUp_R", 0.8f}, {"eyeWide_L", 1.0f}, {"eyeWide_R", 1.0f}}},
 	{"pucker", {{"mouthPucker", 1.0f}}},
 	{"wink", {{"eyeBlink_L", 1.0f}, {"mouthSmile_L", 0.7f}}},
+	{"lookleft", {{"eyeLookOut_L", 1.0f}, {"eyeLookIn_R", 1.0f}}},
+	{"lookup", {{"eyeLookUp_L", 1.0f}, {"eyeLookUp_R", 1.0f}}},
 };
 
 } /* namespace */

@@ -1,4 +1,6 @@
 /* Benchmarks: blendshape generation, mixing, and the default avatar's render (docs/avatars.md "Performance"). */
+#include <ctime>
+
 #include <benchmark/benchmark.h>
 
 #include "pipeline/avatar/avatar_builder.h"
@@ -9,6 +11,13 @@
 using namespace facekiosk::pipeline;
 
 namespace {
+
+double processCpuSeconds()
+{
+	timespec t{};
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+	return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 const Avatar &ada()
 {
@@ -33,14 +42,22 @@ void BM_Generate67(benchmark::State &state)
 		controls.push_back(controlDisplacements(templates[k % templates.size()], lm));
 	std::vector<std::vector<std::array<float, 3>>> deltas;
 	const int threads = static_cast<int>(state.range(0));
+	size_t solves = 0;
+	double processCpuS = 0;
 	for (auto _ : state) {
+		const double cpu0 = processCpuSeconds();
 		std::string error;
 		auto g = BlendshapeGenerator::create(h.mesh, h.landmarks, GeneratorOptions{}, &error);
 		if (g->generateBatch(controls, deltas, threads) < 0)
 			state.SkipWithError("generate failed");
 		benchmark::DoNotOptimize(deltas.data());
+		solves = g->solveCount();
+		processCpuS += processCpuSeconds() - cpu0;
 	}
 	state.counters["vertices"] = static_cast<double>(h.mesh.positions.size());
+	state.counters["solves"] = static_cast<double>(solves);
+	/* All threads' CPU: what the wall time would be on an idle machine with one core per thread, summed. */
+	state.counters["processCpuS"] = processCpuS / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_Generate67)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
@@ -119,6 +136,7 @@ void BM_RenderFrame(benchmark::State &state)
 	}
 	std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
 	int f = 0;
+	const double cpu0 = processCpuSeconds();
 	for (auto _ : state) {
 		r->setWeights(someWeights(f));
 		r->setHeadPose(0.01f * (f % 20), 0, 0, {0, 0, 0});
@@ -126,6 +144,8 @@ void BM_RenderFrame(benchmark::State &state)
 		if (r->render(rgba) < 0)
 			state.SkipWithError("render failed");
 	}
+	/* The calling thread plus llvmpipe's rasteriser threads, per frame. */
+	state.counters["processCpuMs"] = 1e3 * (processCpuSeconds() - cpu0) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_RenderFrame)
 	->ArgNames({"w", "h", "mode"})
