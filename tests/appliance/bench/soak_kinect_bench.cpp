@@ -113,7 +113,8 @@ int main(int argc, char **argv)
 				    ft::emulatorProgram().c_str(), ft::kinectChainRecording().c_str());
 			return 77;
 		}
-		return ft::rerunUnderEmulator("", std::vector<std::string>(argv + 1, argv + argc), 50);
+		return ft::rerunUnderEmulator("", std::vector<std::string>(argv + 1, argv + argc),
+					      ft::kEmulatorPriority);
 	}
 	benchmark::Initialize(&argc, argv);
 	if (benchmark::ReportUnrecognizedArguments(argc, argv))

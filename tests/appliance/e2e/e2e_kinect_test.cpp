@@ -40,10 +40,6 @@ constexpr int64_t kWatchdogUsec = 1000000;
 constexpr int64_t kMs = 1000000;
 constexpr int kFps = 30;
 constexpr double kJawCorrelationFloor = 0.7;
-/* SCHED_FIFO for the emulated camera: above the build host's other load, below the appliance's threads
- * (priority 10..12), so that the emulator's own work (about half a core) runs in the gaps of the frame path
- * instead of preempting it, as a real Kinect costs the host nothing. */
-constexpr int kEmulatorPriority = 5;
 
 int steadySeconds()
 {
@@ -54,7 +50,7 @@ int steadySeconds()
 /* Steady part, stall and its recovery, plus margin for the warm-up: then the emulator unplugs. */
 int unplugAfterFrames(int steadyS)
 {
-	return kFps * (steadyS + 14);
+	return kFps * (steadyS + 20);
 }
 
 bool waitFor(const App &app, AppState s, std::chrono::seconds timeout)
@@ -101,7 +97,8 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 	const int steadyS = steadySeconds();
 	if (!ft::underEmulator()) {
 		const std::string faults = "unplug=" + std::to_string(unplugAfterFrames(steadyS)) + ",replug=2000";
-		int status = ft::rerunUnderEmulator(faults, {"--gtest_filter=ApplianceKinectEndToEnd.RealChain"}, kEmulatorPriority);
+		int status = ft::rerunUnderEmulator(faults, {"--gtest_filter=ApplianceKinectEndToEnd.RealChain"},
+						    ft::kEmulatorPriority);
 		if (status == 77)
 			GTEST_SKIP() << "the re-run under the emulator skipped";
 		EXPECT_EQ(status, 0) << "the re-run under facekiosk-emulator failed (its output is above)";

@@ -25,6 +25,13 @@ std::filesystem::path emulatorProgram();
 /** \brief True in the process the emulator runs (the re-run test). */
 bool underEmulator();
 
+/*
+ * SCHED_FIFO for the emulated camera: above the build host's other load, below the appliance's threads
+ * (priority 10..12), so that the emulator's own work (about half a core) runs in the gaps of the frame path
+ * instead of preempting it, as a real Kinect costs the host nothing.
+ */
+inline constexpr int kEmulatorPriority = 5;
+
 /**
  * \brief Run this executable again as the emulator's COMMAND: `facekiosk-emulator --recording R --pace
  * --loop --faults FAULTS -- /proc/self/exe ARGS`, the emulator SCHED_FIFO `emulatorPriority` when allowed.
