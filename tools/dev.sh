@@ -46,13 +46,17 @@ demo() {
 	deps
 	build
 	cmake --build build --target demo-recording
+	# The emulated camera runs SCHED_FIFO 5 where allowed (root): above the machine's other load, below
+	# the appliance's frame path (10..12), as a real Kinect costs the host no CPU (docs/threading.md).
+	local emu=(build/bin/facekiosk-emulator)
+	chrt -f 5 true 2>/dev/null && emu=(chrt -f 5 build/bin/facekiosk-emulator)
 	# 1. The driver: stream the synthetic visitor from the emulated Kinect and report what arrives.
-	build/bin/facekiosk-emulator --recording build/demo-recording --pace --loop -- \
+	"${emu[@]}" --recording build/demo-recording --pace --loop -- \
 		build/bin/facekiosk probe --frames 90
 	# 2. The appliance: the same emulated Kinect -> face pipeline -> the default avatars, in a window when
 	#    a display exists, else into a video file whose path it prints. The USB thread runs SCHED_FIFO
 	#    (runtime.realtime_priority) so that the pipeline's CPU load cannot starve the iso stream.
-	build/bin/facekiosk-emulator --recording build/demo-recording --pace --loop -- \
+	"${emu[@]}" --recording build/demo-recording --pace --loop -- \
 		build/bin/facekioskd --demo build/facekiosk-demo.avi --set camera.source=kinect \
 		--set runtime.realtime_priority=10 --duration 20
 }
