@@ -10,3 +10,5 @@ if(TARGET facekiosk)
 	add_dependencies(test-face-analyze-video facekiosk)
 endif()
 facekiosk_add_benchmark(facekiosk-bench-face SOURCES bench_face_pipeline.cpp LIBS facekiosk_pipeline opencv_imgcodecs)
+# The accuracy floor on a 6 s synthetic scenario (ICT-FaceKit from ../shared; skips without it).
+facekiosk_add_test(test-face-accuracy SOURCES test_face_accuracy.cpp LIBS facekiosk_pipeline LABELS replay)
