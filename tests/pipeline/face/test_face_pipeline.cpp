@@ -130,7 +130,11 @@ TEST(FacePipeline, ShortOcclusionKeepsTheIdLongAbsenceDoesNot)
 
 TEST(FacePipeline, PoseFollowsAHeadTurn)
 {
-	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
+	/* ICP alone: the landmark anchor needs landmarks on a face's surface, and this analytic head is an
+	 * ellipsoid (the anchor is measured on the ICT-rendered scenarios and test-face-accuracy). */
+	FacePipelineOptions options;
+	options.poseAnchorFrames = 0;
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}}, options);
 	ASSERT_TRUE(s.pipeline_);
 	const FaceResult *r = &s.step();
 	ASSERT_EQ(r->personCount, 1);
