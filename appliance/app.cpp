@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <thread>
 #include <cmath>
 #include <csignal>
 #include <cstring>
@@ -620,6 +621,13 @@ void App::renderThread()
 		}
 
 		const int64_t drawn = nowNs();
+		if (res && config_.runtime.presentLatencyMs > 0) {
+			/* Fixed latency: a frame drawn early waits for its deadline, so the visitor sees every frame
+			 * the same time after its capture whatever the pipeline and draw took; a late one goes at once. */
+			const int64_t dueNs = res->capturedNs + int64_t(config_.runtime.presentLatencyMs) * kMs;
+			if (drawn < dueNs)
+				std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(dueNs)));
+		}
 		if (c_.display->present(RgbaView{rgba, w, h}) < 0)
 			continue; /* a lost frame, not an error: the next one tries again */
 		int64_t presented = nowNs();

@@ -73,6 +73,7 @@ const KeyEntry kKeys[] = {
 	FK_KEY("runtime.log_level", String, kNoMin, kNoMax, kLogLevels, runtime.logLevel),
 	FK_KEY("runtime.frame_log", String, kNoMin, kNoMax, {}, runtime.frameLog),
 	FK_KEY("runtime.realtime_priority", Int, 0, 99, {}, runtime.realtimePriority),
+	FK_KEY("runtime.present_latency_ms", Int, 0, 1000, {}, runtime.presentLatencyMs),
 };
 
 #undef FK_KEY

@@ -64,6 +64,7 @@ struct Config {
 		std::string logLevel = "info";
 		std::string frameLog;            /* CSV of per-frame timestamps written at exit; empty: none */
 		int realtimePriority = 0;        /* SCHED_FIFO base priority of the frame path (threadPriority()); 0: off */
+		int presentLatencyMs = 30;       /* present a frame this long after its capture (fixed latency); 0: when drawn */
 	} runtime;
 };
 

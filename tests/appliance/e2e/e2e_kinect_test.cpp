@@ -194,7 +194,7 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 		    latencyMs.size(), fps, p50, p99, p99 - p50);
 	const std::pair<const char *, const std::vector<double> *> stages[] = {
 		{"wait for the pipeline", &waitMs}, {"convert + pipeline", &pipelineMs}, {"wait for the renderer", &handoverMs},
-		{"draw", &drawMs}, {"present", &presentMs}};
+		{"draw", &drawMs}, {"hold + present", &presentMs}};
 	for (const auto &[name, v] : stages)
 		std::printf("  %-22s p50 %6.2f ms  p99 %6.2f ms\n", name, ft::quantile(*v, 0.5), ft::quantile(*v, 0.99));
 	EXPECT_GE(fps, 29.0);
