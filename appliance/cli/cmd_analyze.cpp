@@ -111,6 +111,17 @@ void record(Timings *t, const pl::FaceResult &r)
 		t->stages[i].push_back(r.stages[i].ms);
 }
 
+/* One frame through the pipeline, then its rows: the same for recordings and videos. */
+void analyzeFrame(pl::FacePipeline &pipeline, const pl::FaceFrame &f, int64_t frame, std::FILE *out,
+		  Timings *timings, Trace *trace, std::FILE *meas)
+{
+	const pl::FaceResult &r = pipeline.process(f);
+	record(timings, r);
+	writeRows(out, frame, r, trace);
+	if (meas)
+		writeMeasurementRows(meas, frame, r, pipeline);
+}
+
 double percentile(std::vector<double> v, double q)
 {
 	if (v.empty())
@@ -258,7 +269,6 @@ int analyzeRecording(const std::string &dir, pl::FacePipelineOptions options, st
 	std::vector<uint8_t> rgb(640 * 480 * 3, 0);
 	int64_t frame = 0;
 	int lastRgb = -1;
-	uint32_t firstTs = 0;
 	int64_t elapsedTicks = 0;
 	uint32_t prevTs = 0;
 	for (const auto &e : entries) {
@@ -282,20 +292,14 @@ int analyzeRecording(const std::string &dir, pl::FacePipelineOptions options, st
 		if (rc < 0)
 			return 1;
 		if (frame == 0)
-			firstTs = prevTs = e.timestamp60MHz;
+			prevTs = e.timestamp60MHz;
 		elapsedTicks += int64_t(uint32_t(e.timestamp60MHz - prevTs)); /* wraps every 71 s */
 		prevTs = e.timestamp60MHz;
-		(void)firstTs;
 		pl::FaceFrame f;
 		f.rgb = rgb.data();
 		f.depthMm = mm.data();
 		f.timestampUs = elapsedTicks / 60;
-		const pl::FaceResult &r = pipeline->process(f);
-		record(timings, r);
-		writeRows(out, frame, r, trace);
-		if (meas)
-			writeMeasurementRows(meas, frame, r, *pipeline);
-		++frame;
+		analyzeFrame(*pipeline, f, frame++, out, timings, trace, meas);
 	}
 	return 0;
 }
@@ -335,12 +339,7 @@ int analyzeVideo(const std::string &path, pl::FacePipelineOptions options, std::
 		f.width = w;
 		f.height = h;
 		f.timestampUs = int64_t(double(frame) * 1e6 / *fps);
-		const pl::FaceResult &r = pipeline->process(f);
-		record(timings, r);
-		writeRows(out, frame, r, trace);
-		if (meas)
-			writeMeasurementRows(meas, frame, r, *pipeline);
-		++frame;
+		analyzeFrame(*pipeline, f, frame++, out, timings, trace, meas);
 	}
 	if (frame == 0) {
 		std::fprintf(stderr, "facekiosk analyze: no frame decoded from %s\n", path.c_str());
