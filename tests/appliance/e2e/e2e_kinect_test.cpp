@@ -177,28 +177,10 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 	ASSERT_FALSE(records.empty());
 
 	/* Frame rate and sensor-to-present latency over the steady window. */
-	std::vector<double> latencyMs, waitMs, pipelineMs, handoverMs, drawMs, presentMs;
-	for (const FrameRecord &r : records) {
-		if (r.sequence && r.presentNs >= steadyStart && r.presentNs < steadyEnd) {
-			latencyMs.push_back(double(r.presentNs - r.capturedNs) * 1e-6);
-			waitMs.push_back(double(r.pipelineStartNs - r.capturedNs) * 1e-6);
-			pipelineMs.push_back(double(r.pipelineDoneNs - r.pipelineStartNs) * 1e-6);
-			handoverMs.push_back(double(r.renderStartNs - r.pipelineDoneNs) * 1e-6);
-			drawMs.push_back(double(r.drawnNs - r.renderStartNs) * 1e-6);
-			presentMs.push_back(double(r.presentNs - r.drawnNs) * 1e-6);
-		}
-	}
-	const double fps = double(latencyMs.size()) / (double(steadyEnd - steadyStart) * 1e-9);
-	const double p50 = ft::quantile(latencyMs, 0.5), p99 = ft::quantile(latencyMs, 0.99);
-	std::printf("steady %d s: %zu frames, %.2f fps; latency p50 %.2f ms, p99 %.2f ms, p99-p50 %.2f ms\n", steadyS,
-		    latencyMs.size(), fps, p50, p99, p99 - p50);
-	const std::pair<const char *, const std::vector<double> *> stages[] = {
-		{"wait for the pipeline", &waitMs}, {"convert + pipeline", &pipelineMs}, {"wait for the renderer", &handoverMs},
-		{"draw", &drawMs}, {"hold + present", &presentMs}};
-	for (const auto &[name, v] : stages)
-		std::printf("  %-22s p50 %6.2f ms  p99 %6.2f ms\n", name, ft::quantile(*v, 0.5), ft::quantile(*v, 0.99));
-	EXPECT_GE(fps, 29.0);
-	EXPECT_LE(p99 - p50, 5.0);
+	const std::string label = "steady " + std::to_string(steadyS) + " s";
+	const ft::LatencySummary latency = ft::summarizeLatency(records, steadyStart, steadyEnd, label.c_str());
+	EXPECT_GE(latency.fps, 29.0);
+	EXPECT_LE(latency.p99Ms - latency.p50Ms, 5.0);
 	EXPECT_EQ(statsAfter.droppedFrames - statsBefore.droppedFrames, 0u) << "sensor frames dropped by the driver";
 
 	/* The avatar's jawOpen follows the selected visitor's truth, and the person button changed who. */

@@ -32,12 +32,6 @@ int64_t now()
 	return nowNs();
 }
 
-double quantile(std::vector<double> v, double q)
-{
-	std::sort(v.begin(), v.end());
-	return v[static_cast<size_t>(q * double(v.size() - 1))];
-}
-
 } /* namespace */
 
 TEST(ApplianceEndToEnd, Scenario)
@@ -127,17 +121,11 @@ TEST(ApplianceEndToEnd, Scenario)
 	ASSERT_FALSE(records.empty());
 
 	/* Frame rate and sensor-to-present latency over the steady window. */
-	std::vector<double> latencyMs;
-	for (const FrameRecord &r : records) {
-		if (r.sequence && r.presentNs >= steadyStart && r.presentNs < steadyEnd)
-			latencyMs.push_back(double(r.presentNs - r.capturedNs) * 1e-6);
-	}
-	double fps = double(latencyMs.size()) / (double(steadyEnd - steadyStart) * 1e-9);
-	double p50 = quantile(latencyMs, 0.5), p99 = quantile(latencyMs, 0.99);
-	std::printf("steady %d s: %zu frames, %.2f fps; latency p50 %.2f ms, p99 %.2f ms, p99-p50 %.2f ms\n", steadyS,
-		    latencyMs.size(), fps, p50, p99, p99 - p50);
-	EXPECT_GE(fps, 29.0);
-	EXPECT_LE(p99 - p50, 5.0);
+	const std::string label = "steady " + std::to_string(steadyS) + " s";
+	const facekiosk::test::LatencySummary latency =
+		facekiosk::test::summarizeLatency(records, steadyStart, steadyEnd, label.c_str());
+	EXPECT_GE(latency.fps, 29.0);
+	EXPECT_LE(latency.p99Ms - latency.p50Ms, 5.0);
 	EXPECT_EQ(app->metrics().framesDroppedDriver.load(), 0u);
 
 	/* Every tracking frame shows the weights of its own sensor frame and selected visitor. */

@@ -1,7 +1,7 @@
 # The real chain (emulator -> Kinect driver -> face pipeline -> GL avatars) for the e2e test and the soak.
 add_library(facekiosk_appliance_kinect_support STATIC kinect_chain.cpp)
 facekiosk_target(facekiosk_appliance_kinect_support)
-target_link_libraries(facekiosk_appliance_kinect_support PUBLIC facekiosk_appliance)
+target_link_libraries(facekiosk_appliance_kinect_support PUBLIC facekiosk_appliance facekiosk_appliance_test_support)
 
 # Their recording: two procedural visitors opening the jaw in turn, 3 s looped by the emulator. Rendered
 # at build time (about 130 MB, build tree only; ~10 s of CPU).

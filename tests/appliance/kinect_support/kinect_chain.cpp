@@ -163,14 +163,6 @@ double correlation(const std::vector<double> &a, const std::vector<double> &b)
 	return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0;
 }
 
-double quantile(std::vector<double> v, double q)
-{
-	if (v.empty())
-		return 0;
-	std::sort(v.begin(), v.end());
-	return v[static_cast<size_t>(q * double(v.size() - 1))];
-}
-
 double rssKb()
 {
 	std::ifstream in("/proc/self/status");

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "appliance/app.h"
+#include "tests/appliance/support/e2e_helpers.h" /* quantile() */
 
 namespace facekiosk::test {
 
@@ -98,9 +99,6 @@ inline int recordingFrame(uint32_t deviceTimestamp)
 
 /** \brief Pearson correlation; 0 when either side is constant. */
 double correlation(const std::vector<double> &a, const std::vector<double> &b);
-
-/** \brief The q-quantile (0..1) of `v` (copied and sorted). */
-double quantile(std::vector<double> v, double q);
 
 /** \brief This process's resident set size (kB), from /proc/self/status. */
 double rssKb();

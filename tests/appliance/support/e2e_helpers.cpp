@@ -1,6 +1,8 @@
 #include "tests/appliance/support/e2e_helpers.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -80,6 +82,43 @@ std::string readText(const std::filesystem::path &path)
 {
 	std::ifstream in(path);
 	return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+double quantile(std::vector<double> v, double q)
+{
+	if (v.empty())
+		return 0;
+	std::sort(v.begin(), v.end());
+	return v[static_cast<size_t>(q * double(v.size() - 1))];
+}
+
+LatencySummary summarizeLatency(const std::vector<appliance::FrameRecord> &records, int64_t startNs, int64_t endNs,
+				const char *label)
+{
+	std::vector<double> latencyMs, waitMs, pipelineMs, handoverMs, drawMs, presentMs;
+	for (const appliance::FrameRecord &r : records) {
+		if (!r.sequence || r.presentNs < startNs || r.presentNs >= endNs)
+			continue;
+		latencyMs.push_back(double(r.presentNs - r.capturedNs) * 1e-6);
+		waitMs.push_back(double(r.pipelineStartNs - r.capturedNs) * 1e-6);
+		pipelineMs.push_back(double(r.pipelineDoneNs - r.pipelineStartNs) * 1e-6);
+		handoverMs.push_back(double(r.renderStartNs - r.pipelineDoneNs) * 1e-6);
+		drawMs.push_back(double(r.drawnNs - r.renderStartNs) * 1e-6);
+		presentMs.push_back(double(r.presentNs - r.drawnNs) * 1e-6);
+	}
+	LatencySummary s;
+	s.frames = latencyMs.size();
+	s.fps = double(s.frames) / (double(endNs - startNs) * 1e-9);
+	s.p50Ms = quantile(latencyMs, 0.5);
+	s.p99Ms = quantile(latencyMs, 0.99);
+	std::printf("%s: %zu frames, %.2f fps; latency p50 %.2f ms, p99 %.2f ms, p99-p50 %.2f ms\n", label, s.frames,
+		    s.fps, s.p50Ms, s.p99Ms, s.p99Ms - s.p50Ms);
+	const std::pair<const char *, const std::vector<double> *> stages[] = {
+		{"wait for the pipeline", &waitMs}, {"pipeline", &pipelineMs}, {"wait for the renderer", &handoverMs},
+		{"draw", &drawMs}, {"hold + present", &presentMs}};
+	for (const auto &[name, v] : stages)
+		std::printf("  %-22s p50 %6.2f ms  p99 %6.2f ms\n", name, quantile(*v, 0.5), quantile(*v, 0.99));
+	return s;
 }
 
 } /* namespace facekiosk::test */

@@ -40,6 +40,18 @@ struct ButtonOutcome {
 ButtonOutcome buttonOutcome(const std::vector<appliance::FrameRecord> &records, int64_t personPressNs,
 			    int64_t avatarPressNs, int64_t endNs);
 
+/** \brief The q-quantile (0..1) of `v` (copied and sorted); 0 when empty. */
+double quantile(std::vector<double> v, double q);
+
+/** \brief Frame rate and sensor-to-present latency of the sensor frames presented in [startNs, endNs). */
+struct LatencySummary {
+	std::size_t frames = 0;
+	double fps = 0, p50Ms = 0, p99Ms = 0;
+};
+/** \brief Summarise, and print the summary with each stage's p50/p99 (where a latency tail comes from). */
+LatencySummary summarizeLatency(const std::vector<appliance::FrameRecord> &records, int64_t startNs, int64_t endNs,
+				const char *label);
+
 /** \brief Frames in a video file (OpenCV), -1 when it cannot be opened. */
 double videoFrameCount(const std::filesystem::path &path);
 /** \brief A whole text file ("" when absent). */

@@ -1,7 +1,13 @@
+#include <chrono>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
+#include <vector>
 
+#include "appliance/display.h"
 #include "appliance/mailbox.h"
 #include "appliance/metrics.h"
 #include "appliance/scanout.h"
@@ -151,4 +157,57 @@ TEST(Scanout, LetterboxesAndConverts)
 	std::memcpy(&mid, &dst[(4 * 8 + 3) * 4], 4);
 	EXPECT_EQ(top, 0u) << "bar above the picture";
 	EXPECT_EQ(mid, 0x00FF0000u) << "XRGB8888 red";
+}
+
+/* The file sink hands frames to its writer thread: every presented frame reaches the files, in order, and
+ * present() itself neither encodes nor allocates. */
+TEST(FileDisplay, WritesEveryPresentedFrameInOrder)
+{
+	auto dir = facekiosk::test::makeTempDir("file-display") / "frames";
+	constexpr int kW = 64, kH = 48, kFrames = 40;
+	std::vector<uint8_t> rgba(kW * kH * 4);
+	{
+		auto display = createFileDisplay(dir.string(), 30);
+		ASSERT_EQ(display->configure(kW, kH), 0);
+		facekiosk::test::AllocCounter counter;
+		for (int i = 0; i < kFrames; ++i) {
+			for (int p = 0; p < kW * kH; ++p) {
+				rgba[p * 4 + 0] = uint8_t(i * 5); /* red says which frame this is */
+				rgba[p * 4 + 1] = 0;
+				rgba[p * 4 + 2] = 200;
+				rgba[p * 4 + 3] = 255;
+			}
+			ASSERT_EQ(display->present(RgbaView{rgba, kW, kH}), 0);
+			/* A writer behind by every slot drops frames; pace like a display so that none is dropped. */
+			std::this_thread::sleep_for(std::chrono::milliseconds(10));
+		}
+		EXPECT_EQ(counter.count(), 0u);
+	} /* destruction drains the queue */
+	for (int i = 0; i < kFrames; ++i) {
+		char name[32];
+		std::snprintf(name, sizeof(name), "frame-%06d.png", i);
+		cv::Mat bgr = cv::imread((dir / name).string());
+		ASSERT_FALSE(bgr.empty()) << name;
+		EXPECT_EQ(bgr.at<cv::Vec3b>(kH / 2, kW / 2), cv::Vec3b(200, 0, uint8_t(i * 5))) << name;
+	}
+	EXPECT_FALSE(std::filesystem::exists(dir / "frame-000040.png"));
+}
+
+TEST(FileDisplay, AFailedWriteIsReturnedByPresent)
+{
+	auto dir = facekiosk::test::makeTempDir("file-display-fail") / "frames";
+	constexpr int kW = 16, kH = 16;
+	std::vector<uint8_t> rgba(kW * kH * 4, 128);
+	auto display = createFileDisplay(dir.string(), 30);
+	ASSERT_EQ(display->configure(kW, kH), 0);
+	/* The directory goes away under the sink: a plain file stands in its place. */
+	std::filesystem::remove_all(dir);
+	std::ofstream(dir.string()) << "not a directory";
+	int ret = 0;
+	for (int i = 0; i < 200 && ret == 0; ++i) {
+		ret = display->present(RgbaView{rgba, kW, kH});
+		std::this_thread::sleep_for(std::chrono::milliseconds(5));
+	}
+	EXPECT_EQ(ret, -EIO);
+	EXPECT_EQ(display->present(RgbaView{rgba, 8, 8}), -EINVAL);
 }
