@@ -399,6 +399,7 @@ void KinectDevice::onDeviceArrived()
 
 void KinectDevice::eventLoop()
 {
+	pthread_setname_np(pthread_self(), "fk-usb-events"); /* per-thread CPU in top and /proc */
 	if (options_.eventThreadPriority > 0) {
 		sched_param sp{};
 		sp.sched_priority = std::min(options_.eventThreadPriority, 99);
@@ -418,6 +419,7 @@ void KinectDevice::eventLoop()
 
 void KinectDevice::supervisorLoop()
 {
+	pthread_setname_np(pthread_self(), "fk-usb-super");
 	std::unique_lock lock(supervisorMutex_);
 	while (!quit_) {
 		supervisorCv_.wait_for(lock, std::chrono::milliseconds(options_.reopenIntervalMs),
