@@ -389,12 +389,21 @@ int analyze(int argc, char **argv)
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
+	app.add_option("--normaliser-rate", options.normaliserRate,
+		       "EMA rate of the inner eye distance after the first 30 frames (0: frozen, the default)");
+	app.add_flag("!--lid-opening", options.definitions.upperLidFromBridge,
+		     "ablation: eyelids as the lid opening |upper - lower| (the default: the upper lid against the bridge)");
+	app.add_flag("!--box-from-bounds", options.rigidBox,
+		     "ablation: the tracked face box follows all 68 points' bounds (the default: the rigid landmarks)");
+	app.add_flag("!--brow-height", options.definitions.browDistance,
+		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {
 		return app.exit(e) ? 2 : 0;
 	}
 	applyAblation(ablation, &options);
+	options.expression.measurements = pl::ExpressionOptions::defaultMeasurementConfigs(options.definitions);
 	options.liftOnModel = lift == "model";
 
 	std::FILE *out = std::fopen(outPath.c_str(), "w");

@@ -63,7 +63,9 @@ struct ExpressionOptions {
 	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
 	std::array<MeasurementConfig, kMeasurementCount> measurements = defaultMeasurementConfigs();
 
-	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs();
+	/** \brief The population prior for these measurement definitions (ICT-FaceKit's generic face). */
+	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs(
+		const MeasurementDefinitions &definitions = {});
 };
 
 /** \brief The measurement-to-blendshape table (docs/pipeline.md). */

@@ -46,6 +46,9 @@ struct Track {
 	bool faceFound = false;
 	PixelRect faceBox;
 	std::array<float, 4> boxRel{};
+	/* The last detection's box and its rigid landmarks: the tracked box follows them (options.rigidBox). */
+	PixelRect detectedBox;
+	std::array<Eigen::Vector2f, 13> detectedRigid{};
 	int sinceDetect = 0;
 	LandmarkPoints points{};
 	Landmarks lm;
@@ -221,6 +224,8 @@ struct FacePipeline::Impl {
 	void poseTrack(Track &t) noexcept;
 	void landmarkTrack(Track &t) noexcept;
 	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
+	void rememberDetection(Track &t, const PixelRect &box) noexcept;
+	PixelRect trackedBox(const Track &t) const noexcept;
 	bool liftWithDepth(Track &t) noexcept;
 	void updateAnchor(Track &t) noexcept;
 	bool liftWithPnp(Track &t) noexcept;
@@ -376,6 +381,50 @@ void FacePipeline::Impl::poseTrack(Track &t) noexcept
 	t.pose.rotation = q0.slerp(a, q1).normalized().toRotationMatrix();
 }
 
+void FacePipeline::Impl::rememberDetection(Track &t, const PixelRect &box) noexcept
+{
+	const PixelRect lb = landmarkBounds(t.points);
+	const float lw = float(std::max(1, lb.width())), lh = float(std::max(1, lb.height()));
+	t.boxRel = {(box.x0 - lb.x0) / lw, (box.y0 - lb.y0) / lh, (box.x1 - lb.x1) / lw, (box.y1 - lb.y1) / lh};
+	t.detectedBox = box;
+	for (size_t k = 0; k < kRigidLandmarks.size(); ++k)
+		t.detectedRigid[k] = t.points[size_t(kRigidLandmarks[k])];
+	t.faceBox = box;
+	t.sinceDetect = 0;
+}
+
+PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
+{
+	if (!options.rigidBox) {
+		/* The box follows the last landmarks' bounds with the offsets measured at the last detection. */
+		const PixelRect lb = landmarkBounds(t.points);
+		const float lw = float(lb.width()), lh = float(lb.height());
+		return {lb.x0 + int(t.boxRel[0] * lw), lb.y0 + int(t.boxRel[1] * lh), lb.x1 + int(t.boxRel[2] * lw),
+			lb.y1 + int(t.boxRel[3] * lh)};
+	}
+	/* The detected box moved and scaled as the rigid landmarks (nose, eye corners) moved since the detection:
+	 * the bounds of all 68 points grow when the jaw opens or the brows rise, and a box that follows them
+	 * feeds the expression back into the next fit (crosstalk, and a rest that drifts after each expression). */
+	Eigen::Vector2f c0 = Eigen::Vector2f::Zero(), c1 = Eigen::Vector2f::Zero();
+	for (size_t k = 0; k < kRigidLandmarks.size(); ++k) {
+		c0 += t.detectedRigid[k];
+		c1 += t.points[size_t(kRigidLandmarks[k])];
+	}
+	c0 /= float(kRigidLandmarks.size());
+	c1 /= float(kRigidLandmarks.size());
+	float s0 = 0.0f, s1 = 0.0f;
+	for (size_t k = 0; k < kRigidLandmarks.size(); ++k) {
+		s0 += (t.detectedRigid[k] - c0).norm();
+		s1 += (t.points[size_t(kRigidLandmarks[k])] - c1).norm();
+	}
+	const float scale = s0 > 1e-3f ? s1 / s0 : 1.0f;
+	const PixelRect &b = t.detectedBox;
+	const Eigen::Vector2f centre = c1 + scale * (Eigen::Vector2f(0.5f * float(b.x0 + b.x1), 0.5f * float(b.y0 + b.y1)) - c0);
+	const float hw = 0.5f * scale * float(b.width()), hh = 0.5f * scale * float(b.height());
+	return {int(std::lround(centre.x() - hw)), int(std::lround(centre.y() - hh)), int(std::lround(centre.x() + hw)),
+		int(std::lround(centre.y() + hh))};
+}
+
 bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept
 {
 	const GrayView img{gray.data, gray.cols, gray.rows, int(gray.step)};
@@ -400,22 +449,14 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 		const PixelRect box = faces[size_t(best)];
 		if (!detector->fit(img, box, &t.points))
 			return false;
-		const PixelRect lb = landmarkBounds(t.points);
-		const float lw = float(std::max(1, lb.width())), lh = float(std::max(1, lb.height()));
-		t.boxRel = {(box.x0 - lb.x0) / lw, (box.y0 - lb.y0) / lh, (box.x1 - lb.x1) / lw, (box.y1 - lb.y1) / lh};
-		t.faceBox = box;
-		t.sinceDetect = 0;
+		rememberDetection(t, box);
 		return validate();
 	};
 	++t.sinceDetect;
 	/* With depth the head region says where the face is and validate() checks the fit against it: detect
 	 * again only on loss (HOG costs milliseconds and allocates). RGB-only, also every N frames. */
 	if (t.haveFace && (ctx.depth || t.sinceDetect < options.redetectEveryFrames)) {
-		/* Track: the box follows the last landmarks with the offsets measured at the last detection. */
-		const PixelRect lb = landmarkBounds(t.points);
-		const float lw = float(lb.width()), lh = float(lb.height());
-		const PixelRect box{lb.x0 + int(t.boxRel[0] * lw), lb.y0 + int(t.boxRel[1] * lh), lb.x1 + int(t.boxRel[2] * lw),
-				    lb.y1 + int(t.boxRel[3] * lh)};
+		const PixelRect box = trackedBox(t);
 		if (detector->fit(img, box, &t.points) && validate()) {
 			t.faceBox = box;
 			return true;
@@ -600,18 +641,21 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	t.lm.pixels = t.points;
 	t.lm.valid = true;
 	/* Normalise by the person's typical inner eye distance, not this frame's: dlib pulls the inner eye
-	 * corners together by a few percent when the eyes close, which would scale every measurement. */
+	 * corners together by a few percent when the eyes close, which would scale every measurement. The
+	 * landmarks are metric (lifted with depth or the PnP pose), so after the first 30 frames the mean need
+	 * not follow anything: an average that keeps learning drifts with the expressions (+3.5 % by the end of
+	 * expressions.json, which read as browDown on the neutral face). */
 	float normaliser = 0.0f;
 	if (options.stableNormaliser) {
 		const float ied = innerEyeDistanceM(t.lm);
 		if (ied > 0.01f && ied < 0.08f) {
-			const float rate = t.innerEyeFrames < 30 ? 1.0f / float(++t.innerEyeFrames) : 0.01f;
+			const float rate = t.innerEyeFrames < 30 ? 1.0f / float(++t.innerEyeFrames) : options.normaliserRate;
 			const float clamped = t.innerEyeFrames > 1 ? std::clamp(ied, 0.95f * t.innerEyeM, 1.05f * t.innerEyeM) : ied;
 			t.innerEyeM += rate * (clamped - t.innerEyeM);
 		}
 		normaliser = t.innerEyeM;
 	}
-	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser);
+	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions);
 	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,
@@ -655,14 +699,8 @@ void FacePipeline::Impl::detectNewFacesRgb() noexcept
 		if (!t)
 			break;
 		if (detector->fit(img, faces[size_t(i)], &t->points)) {
-			const PixelRect lb = landmarkBounds(t->points);
-			const PixelRect &box = faces[size_t(i)];
-			const float lw = float(std::max(1, lb.width())), lh = float(std::max(1, lb.height()));
-			t->boxRel = {(box.x0 - lb.x0) / lw, (box.y0 - lb.y0) / lh, (box.x1 - lb.x1) / lw,
-				     (box.y1 - lb.y1) / lh};
-			t->faceBox = box;
+			rememberDetection(*t, faces[size_t(i)]);
 			t->haveFace = true;
-			t->sinceDetect = 0;
 		}
 	}
 }

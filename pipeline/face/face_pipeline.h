@@ -45,6 +45,13 @@ struct FacePipelineOptions {
 	/* Divide the measurements by the person's slowly averaged inner eye distance (true) or by each frame's
 	 * (false, the paper's literal reading). */
 	bool stableNormaliser = true;
+	float normaliserRate = 0.0f; /* EMA rate of the stable normaliser after its first 30 frames (0: frozen) */
+	/* The eyelid and browDown definitions; ExpressionOptions::defaultMeasurementConfigs() gives the prior
+	 * that goes with each. */
+	MeasurementDefinitions definitions;
+	/* Landmark tracking: the next frame's face box is the last detection's, moved and scaled with the rigid
+	 * landmarks (true), or the last landmarks' bounds with the detection's offsets (false). */
+	bool rigidBox = true;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

@@ -7,7 +7,8 @@ float innerEyeDistanceM(const Landmarks &lm) noexcept
 	return (lm.headM[39].head<2>() - lm.headM[42].head<2>()).norm();
 }
 
-bool computeMeasurements(const Landmarks &lm, Measurements *out, float normaliserM) noexcept
+bool computeMeasurements(const Landmarks &lm, Measurements *out, float normaliserM,
+			 const MeasurementDefinitions &defs) noexcept
 {
 	/* Frontal-plane coordinates: depth noise along the head's z stays out of the measurements. */
 	auto P = [&](int i) { return Eigen::Vector2f(lm.headM[i].x(), lm.headM[i].y()); };
@@ -31,14 +32,23 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* Brows against the top of the nose bridge (27), not the eye corners: dlib drags the eye corners down
 	 * when the eyes close, which read as raised brows on every blink. */
 	const float bridge = P(27).y();
-	set(Measurement::BrowEyeL, mean(22, 26).y() - bridge);
-	set(Measurement::BrowEyeR, mean(17, 21).y() - bridge);
+	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
+	set(Measurement::BrowEyeL, defs.browDistance ? (browL - P(27)).norm() : browL.y() - bridge);
+	set(Measurement::BrowEyeR, defs.browDistance ? (browR - P(27)).norm() : browR.y() - bridge);
 	set(Measurement::BrowInnerL, P(22).y() - bridge);
 	set(Measurement::BrowInnerR, P(21).y() - bridge);
 	set(Measurement::BrowOuterL, P(26).y() - bridge);
 	set(Measurement::BrowOuterR, P(17).y() - bridge);
-	set(Measurement::EyelidL, 0.5f * (dist(43, 47) + dist(44, 46)));
-	set(Measurement::EyelidR, 0.5f * (dist(37, 41) + dist(38, 40)));
+	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
+	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.82 -> 0.92, docs/ACCURACY.md). */
+	if (defs.upperLidFromBridge) {
+		const float lidRef = P(28).y();
+		set(Measurement::EyelidL, 0.5f * (P(43).y() + P(44).y()) - lidRef);
+		set(Measurement::EyelidR, 0.5f * (P(37).y() + P(38).y()) - lidRef);
+	} else {
+		set(Measurement::EyelidL, 0.5f * (dist(43, 47) + dist(44, 46)));
+		set(Measurement::EyelidR, 0.5f * (dist(37, 41) + dist(38, 40)));
+	}
 	set(Measurement::NostrilL, P(42).y() - P(35).y());
 	set(Measurement::NostrilR, P(39).y() - P(31).y());
 	set(Measurement::CornerL, lipLine.y() - P(54).y());

@@ -16,14 +16,14 @@ enum class Measurement : int {
 	MouthOpen,   /* |p62 - p66|, inner lips */
 	MouthWidth,  /* |p48 - p54| */
 	LipOffsetX,  /* x(57) - x(51): lower lip sideways against the upper lip (jaw left/right) */
-	BrowEyeL,    /* y(brow centroid 22-26) - y(27), the top of the nose bridge */
-	BrowEyeR,    /* y(brow centroid 17-21) - y(27) */
+	BrowEyeL,    /* |brow centroid 22-26 - p27|, the top of the nose bridge (legacy: the y difference) */
+	BrowEyeR,    /* |brow centroid 17-21 - p27| */
 	BrowInnerL,  /* y(22) - y(27) */
 	BrowInnerR,  /* y(21) - y(27) */
 	BrowOuterL,  /* y(26) - y(27) */
 	BrowOuterR,  /* y(17) - y(27) */
-	EyelidL,     /* mean(|p43 - p47|, |p44 - p46|) */
-	EyelidR,     /* mean(|p37 - p41|, |p38 - p40|) */
+	EyelidL,     /* y(mean of 43, 44) - y(28): upper lid above the nose bridge (legacy: mean(|p43 - p47|, |p44 - p46|)) */
+	EyelidR,     /* y(mean of 37, 38) - y(28) (legacy: mean(|p37 - p41|, |p38 - p40|)) */
 	NostrilL,    /* y(42) - y(35) */
 	NostrilR,    /* y(39) - y(31) */
 	CornerL,     /* y(0.66 p62 + 0.34 p66) - y(54): mouth corner below the lip line (neutral under jawOpen) */
@@ -46,10 +46,22 @@ inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNam
 };
 
 /**
+ * \brief Which definition the eyelid and browDown measurements use (ablation; docs/ACCURACY.md). The
+ * defaults resist dlib's habits: it moves both eyes' lower lids and inner corners when one eye closes, so
+ * the upper lid alone against the nose bridge measures a blink; and browDown moves the brow inwards as
+ * well as down, which the distance to the bridge sees and the height alone does not.
+ */
+struct MeasurementDefinitions {
+	bool upperLidFromBridge = true; /* false: the paper's lid opening |upper - lower| */
+	bool browDistance = true;       /* false: the brow centroid's height above p27 */
+};
+
+/**
  * \brief Compute the measurements from landmarks in the head frame, divided by `normaliserM` when it is > 0
  * (the person's typical inner eye corner distance), else by this frame's |p39 - p42|. \return false if degenerate
  */
-bool computeMeasurements(const Landmarks &landmarks, Measurements *out, float normaliserM = 0.0f) noexcept;
+bool computeMeasurements(const Landmarks &landmarks, Measurements *out, float normaliserM = 0.0f,
+			 const MeasurementDefinitions &definitions = {}) noexcept;
 
 /** \brief This frame's inner eye corner distance |p39 - p42| in the frontal plane, metres. */
 float innerEyeDistanceM(const Landmarks &landmarks) noexcept;
