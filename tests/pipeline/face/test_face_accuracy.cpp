@@ -2,8 +2,9 @@
  * An accuracy floor for the whole face pipeline on a short synthetic scenario: ICT-FaceKit rendered by the
  * synth scene (pipeline/synth), the Kinect depth model, dlib's landmarks, then the weights and the pose
  * against the scenario's truth. The thresholds sit below the measured values (docs/ACCURACY.md) with a
- * margin, so that a regression fails CI while noise does not: jawOpen, the blinks and the smiles (r >= 0.8,
- * MAE <= 0.15) and the head pose (median within 2.5 deg and 5 mm). Skips without ../shared or dlib's model.
+ * margin, so that a regression fails CI while noise does not: jawOpen, the blinks and the smiles (r >= 0.9,
+ * MAE <= 0.1; measured 0.97-0.98 and 0.03-0.04) and the head pose (median within 2.5 deg and 5 mm).
+ * Skips without ../shared or dlib's model.
  */
 #include <algorithm>
 #include <cmath>
@@ -133,8 +134,8 @@ TEST(FaceAccuracy, ShortSyntheticScenarioMeetsTheFloor)
 	for (const Channel &c : channels) {
 		const double r = pearson(c.truth, c.estimate);
 		std::printf("%-14s r %.3f MAE %.3f\n", c.name, r, c.mae());
-		EXPECT_GE(r, 0.8) << c.name;
-		EXPECT_LE(c.mae(), 0.15) << c.name;
+		EXPECT_GE(r, 0.9) << c.name;
+		EXPECT_LE(c.mae(), 0.1) << c.name;
 	}
 	/* Reported, not asserted: the neutral target is not met yet (docs/ACCURACY.md). */
 	std::printf("neutral max %.3f, position median %.1f mm, angle median %.2f deg\n", neutralMax,
