@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #include <libusb.h>
@@ -55,6 +57,17 @@ namespace {
 constexpr size_t kRingBytes = size_t(kNumTransfers) * kPacketsPerTransfer * kIsoPacketSlotBytes;
 constexpr auto kStopTimeout = std::chrono::seconds(2);
 
+/*
+ * umockdev emulates usbfs ioctls but not its mmap: the mapping succeeds and the emulator then cannot
+ * reach the buffers. UMOCKDEV_DIR is set in every process under umockdev. FACEKIOSK_USBFS_MMAP=0 turns
+ * the mapping off on real hardware too (a host controller driver that mishandles it).
+ */
+bool usbfsMappingWanted()
+{
+	const char *mmapEnv = std::getenv("FACEKIOSK_USBFS_MMAP");
+	return !std::getenv("UMOCKDEV_DIR") && !(mmapEnv && std::strcmp(mmapEnv, "0") == 0);
+}
+
 class LibusbTransport;
 
 struct Ring;
@@ -70,6 +83,9 @@ struct Ring {
 	StreamType stream = StreamType::Depth;
 	uint8_t endpoint = 0;
 	std::vector<uint8_t> buffer;
+	/* usbfs memory mapped into this process (libusb_dev_mem_alloc), per open camera handle: the
+	 * kernel then neither clears nor copies each transfer's buffer (it does both for heap buffers). */
+	uint8_t *deviceMemory = nullptr;
 	std::array<Slot, kNumTransfers> slots;
 	std::atomic<int> inflight{0};
 	std::atomic<bool> streaming{false};
@@ -178,6 +194,11 @@ public:
 			motor_ = nullptr;
 		}
 		if (camera_) {
+			for (Ring &r : rings_) {
+				if (r.deviceMemory)
+					(void)libusb_dev_mem_free(camera_, r.deviceMemory, kRingBytes);
+				r.deviceMemory = nullptr;
+			}
 			/* Auto-detach re-attaches gspca_kinect on release. */
 			(void)libusb_release_interface(camera_, kCameraInterface);
 			libusb_close(camera_);
@@ -215,7 +236,8 @@ public:
 		r.loggedResubmit = false;
 		for (int i = 0; i < kNumTransfers; i++) {
 			Slot &slot = r.slots[size_t(i)];
-			uint8_t *buf = r.buffer.data() + size_t(i) * kPacketsPerTransfer * kIsoPacketSlotBytes;
+			uint8_t *buf = (r.deviceMemory ? r.deviceMemory : r.buffer.data()) +
+				       size_t(i) * kPacketsPerTransfer * kIsoPacketSlotBytes;
 			libusb_fill_iso_transfer(slot.transfer, camera_, r.endpoint, buf,
 						 int(kPacketsPerTransfer * kIsoPacketSlotBytes), kPacketsPerTransfer,
 						 isoCallback, &slot, 0);
@@ -305,7 +327,26 @@ private:
 				info_.serial.assign(reinterpret_cast<char *>(serial), size_t(n));
 		}
 		cameraDevice_.store(dev);
+		allocateDeviceMemory();
 		return 0;
+	}
+
+	/* Best effort: without it (no usbfs mmap, or usbfs_memory_mb exhausted) the rings use their heap
+	 * buffers. */
+	void allocateDeviceMemory()
+	{
+		if (!usbfsMappingWanted())
+			return;
+		int mapped = 0;
+		for (Ring &r : rings_) {
+			r.deviceMemory = libusb_dev_mem_alloc(camera_, kRingBytes);
+			mapped += r.deviceMemory != nullptr;
+		}
+		if (mapped != int(kNumStreams) && !loggedNoDeviceMemory_) {
+			loggedNoDeviceMemory_ = true; /* once per process: every replug would repeat it */
+			log().info("usbfs memory mapping unavailable for {} of {} iso rings; using heap buffers "
+				   "(the kernel copies each transfer)", int(kNumStreams) - mapped, int(kNumStreams));
+		}
 	}
 
 	void openMotor(libusb_device **list, ssize_t n, libusb_device *camera)
@@ -363,6 +404,7 @@ private:
 	libusb_hotplug_callback_handle hotplug_ = 0;
 	bool haveHotplug_ = false;
 	bool logErrors_ = true;
+	bool loggedNoDeviceMemory_ = false;
 	TransportListener *listener_ = nullptr;
 	std::atomic<bool> lost_{false};
 	TransportDeviceInfo info_;
