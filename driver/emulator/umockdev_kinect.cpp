@@ -389,9 +389,17 @@ void UmockdevKinect::Impl::submit(Node &node, UMockdevIoctlClient *client, UMock
 	if (u->type == USBDEVFS_URB_TYPE_ISO && u->number_of_packets > 0) {
 		/* iso_frame_desc[] trails the struct: drop the short copy and resolve the whole thing. */
 		const gsize full = sizeof(usbdevfs_urb) + gsize(u->number_of_packets) * sizeof(usbdevfs_iso_packet_desc);
-		g_object_unref(ud); /* resolve() returns a new reference (transfer full) */
 		umockdev_ioctl_data_reload(arg, &err);
 		g_clear_error(&err);
+		/*
+		 * reload() forgets `arg`'s resolved children without unreferencing them (umockdev 0.17 to
+		 * 0.19: a Vala resize(0) of the children array), so the short copy kept the reference arg
+		 * held: one 56-byte URB copy and its object per iso submit, 0.3 MB/s at 30 fps. Drop that
+		 * orphaned reference too, but only while it exists (a fixed umockdev leaves just ours).
+		 */
+		if (G_OBJECT(ud)->ref_count == 2)
+			g_object_unref(ud);
+		g_object_unref(ud); /* ours: resolve() returns a new reference (transfer full) */
 		*reinterpret_cast<gulong *>(arg->data) = addr;
 		ud = umockdev_ioctl_data_resolve(arg, 0, full, &err);
 		if (!ud) {

@@ -8,8 +8,11 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <libusb.h>
@@ -32,6 +35,7 @@ struct Iso {
 	std::vector<std::vector<uint8_t>> packets; /* non-empty packets in arrival order */
 	std::atomic<int> inFlight{0};
 	std::atomic<int> noDevice{0};
+	std::atomic<int> completed{0}; /* URBs that came back COMPLETED */
 	std::atomic<bool> stop{false};
 	size_t maxPackets = 0;
 };
@@ -45,6 +49,7 @@ void LIBUSB_CALL isoCallback(libusb_transfer *xfer)
 		return;
 	}
 	if (xfer->status == LIBUSB_TRANSFER_COMPLETED) {
+		iso->completed++;
 		for (int i = 0; i < xfer->num_iso_packets; i++) {
 			const auto &d = xfer->iso_packet_desc[i];
 			if (d.actual_length > 0 && iso->packets.size() < iso->maxPackets) {
@@ -295,6 +300,43 @@ TEST_F(UmockdevLibusb, PacedControlTransfersDoNotWaitForIsoReaps)
 	EXPECT_LE(worst, 16u);
 	cancelRing(dx, &depth);
 	cancelRing(vx, &video);
+}
+
+long residentKb()
+{
+	std::ifstream statm("/proc/self/statm");
+	long sizePages = 0, residentPages = 0;
+	statm >> sizePages >> residentPages;
+	return residentPages * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/*
+ * The emulator keeps no memory per iso URB. umockdev's reload() orphaned the short copy of every iso
+ * URB (about 280 bytes each, 0.3 MB/s at 30 fps): 8000 URBs leaked over 2 MB. This process is both
+ * the client and the emulator, and neither allocates per URB once streaming.
+ */
+TEST_F(UmockdevLibusb, StreamingKeepsNoMemoryPerUrb)
+{
+	start();
+	cam_ = openCamera();
+	ASSERT_TRUE(cam_);
+	Iso depth, video; /* maxPackets 0: the callback keeps nothing */
+	auto dx = submitRing(0x82, &depth);
+	auto vx = submitRing(0x81, &video);
+	writeRegs(depthStartSequence(DepthFormat::Packed11));
+	writeRegs(colorStartSequence());
+	const auto urbs = [&] { return depth.completed + video.completed; };
+	pump([&] { return urbs() >= 2000; }, 30s); /* warm-up: heap and page cache settle */
+	ASSERT_GE(urbs(), 2000);
+	const long before = residentKb();
+	const int from = urbs();
+	pump([&] { return urbs() >= from + 8000; }, 60s);
+	const long grownKb = residentKb() - before;
+	const int measured = urbs() - from;
+	cancelRing(dx, &depth);
+	cancelRing(vx, &video);
+	ASSERT_GE(measured, 8000);
+	EXPECT_LT(grownKb, 512) << "resident set grew " << grownKb << " kB over " << measured << " iso URBs";
 }
 
 int LIBUSB_CALL onHotplug(libusb_context *, libusb_device *dev, libusb_hotplug_event event, void *user)
