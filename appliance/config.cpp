@@ -474,6 +474,17 @@ int applyOverride(std::string_view assignment, Config *config, std::string *erro
 	return 0;
 }
 
+std::filesystem::path avatarPackagePath(const std::string &directory, const std::string &name)
+{
+	namespace fs = std::filesystem;
+	std::error_code ec;
+	for (const fs::path &p : {fs::path(directory) / name, fs::path(directory) / (name + ".fkavatar")}) {
+		if (fs::exists(p, ec))
+			return p;
+	}
+	return {};
+}
+
 int validateConfig(const Config &config, std::string *error, std::span<const std::string> embeddedAvatars)
 {
 	namespace fs = std::filesystem;
@@ -483,12 +494,12 @@ int validateConfig(const Config &config, std::string *error, std::span<const std
 		if (name == "builtin" ||
 		    std::find(embeddedAvatars.begin(), embeddedAvatars.end(), name) != embeddedAvatars.end())
 			continue;
-		std::error_code ec;
-		fs::path p = fs::path(config.avatar.directory) / name;
-		if (!fs::exists(p, ec))
-			return fail(error, "avatar.names: avatar '" + name + "' not found (" + p.string() + ")", -ENOENT);
+		if (avatarPackagePath(config.avatar.directory, name).empty())
+			return fail(error, "avatar.names: avatar '" + name + "' not found (" +
+						   (fs::path(config.avatar.directory) / name).string() + ")",
+				    -ENOENT);
 	}
-	if (!initialListed)
+	if (!initialListed && !config.avatar.initial.empty())
 		return fail(error, "avatar.initial: \"" + config.avatar.initial + "\" is not listed in avatar.names");
 	if (config.display.backend == "file" && config.display.filePath.empty())
 		return fail(error, "display.file_path: must be set when display.backend is \"file\"");

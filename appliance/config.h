@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <span>
 #include <string>
@@ -29,8 +30,8 @@ struct Config {
 	} pipeline;
 	struct Avatar {
 		std::string directory = "/usr/share/facekiosk/avatars";
-		std::vector<std::string> names = {"builtin"};
-		std::string initial = "builtin";
+		std::vector<std::string> names = {"ada", "pip", "builtin"};
+		std::string initial;             /* shown at start; empty: the first of names */
 	} avatar;
 	struct Display {
 		std::string backend = "auto";    /* auto, drm, fbdev, window, file, none */
@@ -100,6 +101,12 @@ std::optional<std::string> configValueText(const Config &config, std::string_vie
  * comma-separated). \return 0 or -EINVAL with one line in `error`
  */
 [[nodiscard]] int applyOverride(std::string_view assignment, Config *config, std::string *error);
+
+/**
+ * \brief The avatar package of `name` in `directory`: `directory/name` if it exists, else
+ * `directory/name.fkavatar` (how the default avatars are installed), else an empty path.
+ */
+std::filesystem::path avatarPackagePath(const std::string &directory, const std::string &name);
 
 /**
  * \brief Cross-key checks that need the file system: the avatars exist (unless "builtin" or one of

@@ -90,14 +90,22 @@ public:
 				continue;
 			}
 			std::optional<pipeline::Avatar> avatar;
-			if (std::find(defaults.begin(), defaults.end(), name) != defaults.end()) {
-				avatar = pipeline::buildDefaultAvatar(name);
-			} else {
+			const std::filesystem::path package = avatarPackagePath(config_.avatar.directory, name);
+			const bool isDefault = std::find(defaults.begin(), defaults.end(), name) != defaults.end();
+			if (!package.empty() || !isDefault) {
 				std::string error;
-				avatar = pipeline::readAvatarPackage(std::filesystem::path(config_.avatar.directory) / name,
+				avatar = pipeline::readAvatarPackage(package.empty() ? std::filesystem::path(config_.avatar.directory) / name
+										 : package,
 								     &error);
 				if (!avatar)
 					log().error("avatar.names: cannot read avatar '{}': {}", name, error);
+			}
+			/* A default avatar whose installed package (made at build time) is absent or unreadable is
+			 * generated from code: the same avatar, about a second of CPU at start instead of milliseconds. */
+			if (!avatar && isDefault) {
+				log().info("avatar.names: generating the default avatar '{}' (no package in {})", name,
+					   config_.avatar.directory);
+				avatar = pipeline::buildDefaultAvatar(name);
 			}
 			/* Documented fallback: an avatar that cannot be built or drawn shows as the built-in one, so
 			 * the kiosk keeps running (the error is logged where it was detected). */

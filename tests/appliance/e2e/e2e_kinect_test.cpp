@@ -118,8 +118,8 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 	config.camera.retryIntervalMs = 200;
 	config.pipeline.attractAfterMs = 1000;
 	config.pipeline.switchingMs = 300;
-	config.avatar.names = {"ada", "pip"};
-	config.avatar.initial = "ada";
+	/* The default avatars (ada, pip, builtin) from the packages the build made, as installed on the kiosk. */
+	config.avatar.directory = (ft::buildDir() / "share/facekiosk/avatars").string();
 	ft::useTestOutputs(config, dir);
 	std::string error;
 	ASSERT_EQ(validateConfig(config, &error, embeddedAvatarNames()), 0) << error;

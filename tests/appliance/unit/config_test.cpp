@@ -171,6 +171,41 @@ TEST(Config, MissingAvatarAndCrossChecks)
 	EXPECT_EQ(error, "display.file_path: must be set when display.backend is \"file\"");
 }
 
+/* Packages are found by name, with or without the .fkavatar extension the default avatars are installed with. */
+TEST(Config, AvatarPackagePath)
+{
+	auto dir = facekiosk::test::makeTempDir("cfg-avatars");
+	std::ofstream(dir / "ada.fkavatar") << "x";
+	std::ofstream(dir / "fox") << "x";
+	EXPECT_EQ(avatarPackagePath(dir.string(), "ada"), dir / "ada.fkavatar");
+	EXPECT_EQ(avatarPackagePath(dir.string(), "fox"), dir / "fox");
+	EXPECT_EQ(avatarPackagePath(dir.string(), "ada.fkavatar"), dir / "ada.fkavatar");
+	EXPECT_TRUE(avatarPackagePath(dir.string(), "owl").empty());
+
+	Config c;
+	c.avatar.directory = dir.string();
+	c.avatar.names = {"ada", "fox"};
+	std::string error;
+	EXPECT_EQ(validateConfig(c, &error), 0) << error; /* ada found as a package, no embedded list needed */
+	c.avatar.names = {"owl"};
+	EXPECT_EQ(validateConfig(c, &error), -ENOENT);
+}
+
+/* The defaults: the two GL avatars first, so the kiosk starts with "ada" (avatar.initial "" = the first). */
+TEST(Config, DefaultAvatarsAreTheGlOnes)
+{
+	Config c;
+	EXPECT_EQ(c.avatar.names, (std::vector<std::string>{"ada", "pip", "builtin"}));
+	EXPECT_TRUE(c.avatar.initial.empty());
+	std::string error;
+	const std::vector<std::string> embedded{"builtin", "ada", "pip"};
+	EXPECT_EQ(validateConfig(c, &error, embedded), 0) << error;
+	c.avatar.initial = "pip";
+	EXPECT_EQ(validateConfig(c, &error, embedded), 0) << error;
+	c.avatar.initial = "owl";
+	EXPECT_EQ(validateConfig(c, &error, embedded), -EINVAL);
+}
+
 /* The shipped file documents every key with its default, and nothing else. */
 TEST(Config, ShippedFileHasEveryKeyWithItsDefault)
 {
