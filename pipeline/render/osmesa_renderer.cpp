@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "pipeline/log.h"
@@ -60,8 +61,14 @@ struct Gl {
 	}
 };
 
-/* Blendshape mixing in the vertex shader (MORPH): per vertex, its entries of the morph texture
- * buffer, two texels each (position delta + shape index, normal delta). */
+/*
+ * The shaders come in variants (prefix defines): MORPH mixes blendshapes in the vertex shader, per
+ * vertex, from a texture buffer (two texels per entry: position delta + shape index, normal delta);
+ * GLOSSY draws the glossy materials (eyes, teeth), whose sharp highlight is lit per pixel; DEPTH also
+ * writes the metric depth. Everything else is lit and sRGB-encoded per vertex and its fragment shader
+ * only passes the colour on: llvmpipe runs both sides of a branch for every pixel, so a per-pixel
+ * highlight in the one shader cost every skin pixel its normalize() and pow().
+ */
 constexpr int kMaxMorphShapes = 128;
 constexpr const char *kVertexShader = R"(
 in vec3 aPosition;
@@ -77,20 +84,24 @@ uniform samplerBuffer uMorphDeltas;
 uniform float uMorphWeights[128];
 #endif
 uniform float uLightIntensity;
+#ifdef GLOSSY
 out vec3 vPosCam;
 out vec3 vNormalCam;
-out vec3 vLit;
 flat out vec2 vGloss;
+#endif
+#ifdef DEPTH
+out float vDepthM;
+#endif
+out vec3 vColor; /* GLOSSY: linear, lit without the highlight; otherwise lit and sRGB-encoded */
 
 /*
  * A key light from the upper left, a fill from the right and a soft rim from behind-above, lit per
  * vertex (the avatars' triangles cover a few pixels each, so this looks the same as per pixel at a
- * fraction of the cost); only glossy materials (eyes, teeth) add their sharp highlight per pixel.
+ * fraction of the cost).
  */
 const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
 const vec3 kFill = normalize(vec3(0.7, 0.05, 0.55));
 const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
-const float kGlossyShininess = 50.0;
 
 void main()
 {
@@ -105,11 +116,13 @@ void main()
 	}
 #endif
 	vec4 p = uModelToCamera * vec4(position, 1.0);
-	vPosCam = p.xyz;
-	vNormalCam = uNormalToCamera * normal;
+	vec3 normalCam = uNormalToCamera * normal;
 	gl_Position = uProjection * p;
+#ifdef DEPTH
+	vDepthM = -p.z;
+#endif
 
-	vec3 n = normalize(vNormalCam);
+	vec3 n = normalize(normalCam);
 	vec3 v = normalize(-p.xyz);
 	if (dot(n, v) < 0.0)
 		n = -n; /* two-sided: inner surfaces (mouth interior) are lit from the viewer's side */
@@ -118,40 +131,52 @@ void main()
 	float facing = 1.0 - max(dot(n, v), 0.0);
 	float rim = facing * facing * facing * 0.25;
 	float diffuse = 0.22 + 0.78 * key + 0.30 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
-	bool glossy = aSpecular.y >= kGlossyShininess;
-	float spec = 0.0;
-	if (!glossy)
-		spec = aSpecular.x * pow(max(dot(n, normalize(kKey + v)), 0.0), aSpecular.y) * step(0.0, dot(n, kKey));
-	vLit = uLightIntensity * (aColor * diffuse + vec3(spec));
-	vGloss = glossy ? aSpecular : vec2(0.0);
+#ifdef GLOSSY
+	vPosCam = p.xyz;
+	vNormalCam = normalCam;
+	vGloss = aSpecular;
+	vColor = uLightIntensity * aColor * diffuse;
+#else
+	float spec = aSpecular.x * pow(max(dot(n, normalize(kKey + v)), 0.0), aSpecular.y) * step(0.0, dot(n, kKey));
+	vec3 c = uLightIntensity * (aColor * diffuse + vec3(spec));
+	/* c^(1/2.2) to within 3/255 as s (1.14 - 0.14 s), s = sqrt(c); per vertex, like the lighting. */
+	vec3 s = sqrt(clamp(c, 0.0, 1.0));
+	vColor = s * (1.14 - 0.14 * s);
+#endif
 }
 )";
 
-/* Linear colour encoded to sRGB; the second output is the metric depth along the optical axis. */
+/* The sRGB-encoded colour out; the second output is the metric depth along the optical axis. */
 constexpr const char *kFragmentShader = R"(
+in vec3 vColor;
+#ifdef GLOSSY
 in vec3 vPosCam;
 in vec3 vNormalCam;
-in vec3 vLit;
 flat in vec2 vGloss;
 uniform float uLightIntensity;
-out vec4 fragColor;
-out float fragDepthM;
 const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
+#endif
+#ifdef DEPTH
+in float vDepthM;
+out float fragDepthM;
+#endif
+out vec4 fragColor;
 void main()
 {
-	vec3 c = vLit;
-	if (vGloss.x > 0.0) {
-		vec3 n = normalize(vNormalCam);
-		vec3 v = normalize(-vPosCam);
-		if (dot(n, v) < 0.0)
-			n = -n;
-		float spec = vGloss.x * pow(max(dot(n, normalize(kKey + v)), 0.0), vGloss.y) * step(0.0, dot(n, kKey));
-		c += vec3(uLightIntensity * spec);
-	}
-	/* c^(1/2.2) to within 3/255 as s (1.14 - 0.14 s), s = sqrt(c): three pow() were a third of a frame. */
-	vec3 s = sqrt(clamp(c, 0.0, 1.0));
+#ifdef GLOSSY
+	vec3 n = normalize(vNormalCam);
+	vec3 v = normalize(-vPosCam);
+	if (dot(n, v) < 0.0)
+		n = -n;
+	float spec = vGloss.x * pow(max(dot(n, normalize(kKey + v)), 0.0), vGloss.y) * step(0.0, dot(n, kKey));
+	vec3 s = sqrt(clamp(vColor + vec3(uLightIntensity * spec), 0.0, 1.0));
 	fragColor = vec4(s * (1.14 - 0.14 * s), 1.0);
-	fragDepthM = -vPosCam.z;
+#else
+	fragColor = vec4(vColor, 1.0);
+#endif
+#ifdef DEPTH
+	fragDepthM = vDepthM;
+#endif
 }
 )";
 
@@ -166,6 +191,16 @@ struct Program {
 	GLint uMorphWeights = -1;
 };
 
+/* Program variants, indexed by these bits (the shaders' prefix defines). */
+constexpr unsigned kMorphBit = 1, kGlossyBit = 2, kDepthBit = 4, kProgramVariants = 8;
+
+/*
+ * A mesh's triangles in four runs, so that each run is one draw call: one-sided matte, two-sided
+ * matte, two-sided glossy, one-sided glossy. Matte and glossy runs are each contiguous (one program
+ * each), and so are the two-sided ones (drawn without culling).
+ */
+enum TriangleRun : size_t { kOneSidedMatte, kTwoSidedMatte, kTwoSidedGlossy, kOneSidedGlossy, kRuns };
+
 struct GpuMesh {
 	GLuint vao = 0;
 	GLuint positions = 0;
@@ -173,8 +208,8 @@ struct GpuMesh {
 	GLuint colors = 0;
 	GLuint specular = 0;
 	GLuint indices = 0;
-	GLsizei indexCount = 0;
-	GLsizei oneSidedIndexCount = 0; /* the first ones: drawn with back faces culled on request */
+	std::array<GLsizei, kRuns + 1> runStart{}; /* index offsets of the TriangleRun runs */
+	bool closed = false; /* has materials: its one-sided triangles may be culled */
 	size_t vertexCount = 0;
 	/* GPU mixing (setMorphTargets) */
 	GLuint morphRange = 0;
@@ -183,6 +218,12 @@ struct GpuMesh {
 	size_t morphShapes = 0;
 	std::array<float, kMaxMorphShapes> morphWeights{};
 };
+
+/* Materials whose sharp highlight is lit per pixel (eyes, teeth). */
+bool glossy(uint8_t material)
+{
+	return material < static_cast<uint8_t>(Material::Count) && kMaterialLooks[material].shininess >= 50.0f;
+}
 
 /* Surfaces seen from either side: the mouth's inside, teeth, tongue, the lips rolling into the mouth. */
 bool twoSided(uint8_t material)
@@ -237,13 +278,13 @@ private:
 	OsmesaRenderer() = default;
 	int init(int maxWidth, int maxHeight);
 	GLuint compile(GLenum type, const char *prefix, const char *source);
-	int link(Program &p, bool morph);
+	int link(Program &p, unsigned bits);
 	void makeCurrent();
 
 	OSMesaContext context_ = nullptr;
 	std::vector<uint8_t> dummyBuffer_; /* OSMesa wants a bound buffer; we draw into the FBO */
 	Gl gl_;
-	Program program_, morphProgram_;
+	std::array<Program, kProgramVariants> programs_;
 	GLuint fbo_ = 0;
 	GLuint colorRb_ = 0;
 	GLuint depthMRb_ = 0;
@@ -291,11 +332,18 @@ GLuint OsmesaRenderer::compile(GLenum type, const char *prefix, const char *sour
 	return s;
 }
 
-int OsmesaRenderer::link(Program &p, bool morph)
+int OsmesaRenderer::link(Program &p, unsigned bits)
 {
-	const char *prefix = morph ? "#version 330 core\n#define MORPH 1\n" : "#version 330 core\n";
-	GLuint vs = compile(GL_VERTEX_SHADER, prefix, kVertexShader);
-	GLuint fs = compile(GL_FRAGMENT_SHADER, prefix, kFragmentShader);
+	const bool morph = bits & kMorphBit;
+	std::string prefix = "#version 330 core\n";
+	if (morph)
+		prefix += "#define MORPH 1\n";
+	if (bits & kGlossyBit)
+		prefix += "#define GLOSSY 1\n";
+	if (bits & kDepthBit)
+		prefix += "#define DEPTH 1\n";
+	GLuint vs = compile(GL_VERTEX_SHADER, prefix.c_str(), kVertexShader);
+	GLuint fs = compile(GL_FRAGMENT_SHADER, prefix.c_str(), kFragmentShader);
 	if (!vs || !fs)
 		return -EINVAL;
 	p.id = gl_.glCreateProgram();
@@ -308,7 +356,8 @@ int OsmesaRenderer::link(Program &p, bool morph)
 	if (morph)
 		gl_.glBindAttribLocation(p.id, kMorphRange, "aMorphRange");
 	gl_.glBindFragDataLocation(p.id, 0, "fragColor");
-	gl_.glBindFragDataLocation(p.id, 1, "fragDepthM");
+	if (bits & kDepthBit)
+		gl_.glBindFragDataLocation(p.id, 1, "fragDepthM");
 	gl_.glLinkProgram(p.id);
 	gl_.glDeleteShader(vs);
 	gl_.glDeleteShader(fs);
@@ -359,10 +408,9 @@ int OsmesaRenderer::init(int maxWidth, int maxHeight)
 	log().debug("renderer: {} / {}", reinterpret_cast<const char *>(gl_.glGetString(GL_RENDERER)),
 		    reinterpret_cast<const char *>(gl_.glGetString(GL_VERSION)));
 
-	if (int ret = link(program_, false); ret < 0)
-		return ret;
-	if (int ret = link(morphProgram_, true); ret < 0)
-		return ret;
+	for (unsigned bits = 0; bits < kProgramVariants; ++bits)
+		if (int ret = link(programs_[bits], bits); ret < 0)
+			return ret;
 
 	gl_.glGenFramebuffers(1, &fbo_);
 	gl_.glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -412,8 +460,8 @@ OsmesaRenderer::~OsmesaRenderer()
 		GLuint rbs[3] = {colorRb_, depthMRb_, depthRb_};
 		gl_.glDeleteRenderbuffers(3, rbs);
 		gl_.glDeleteFramebuffers(1, &fbo_);
-		gl_.glDeleteProgram(program_.id);
-		gl_.glDeleteProgram(morphProgram_.id);
+		for (const Program &p : programs_)
+			gl_.glDeleteProgram(p.id);
 	}
 	OSMesaDestroyContext(context_);
 }
@@ -457,7 +505,7 @@ int OsmesaRenderer::addMesh(const Mesh &mesh)
 	makeCurrent();
 	GpuMesh g;
 	g.vertexCount = n;
-	g.indexCount = static_cast<GLsizei>(mesh.triangles.size() * 3);
+	g.closed = !mesh.materials.empty();
 	gl_.glGenVertexArrays(1, &g.vao);
 	gl_.glBindVertexArray(g.vao);
 	auto upload = [&](GLuint &buf, const void *data, size_t bytes, GLuint attr, int comps, GLenum usage) {
@@ -471,20 +519,22 @@ int OsmesaRenderer::addMesh(const Mesh &mesh)
 	upload(g.normals, normals.data(), n * 12, kNormal, 3, GL_DYNAMIC_DRAW);
 	upload(g.colors, colors.data(), n * 12, kColor, 3, GL_STATIC_DRAW);
 	upload(g.specular, specular.data(), n * 8, kSpecular, 2, GL_STATIC_DRAW);
-	/* One-sided triangles first, then those seen from both sides (the mouth's inside, teeth). */
+	/* The triangles in TriangleRun order (the skin first, which hides most of the rest early). */
 	std::vector<std::array<uint32_t, 3>> ordered;
 	ordered.reserve(mesh.triangles.size());
-	for (int pass = 0; pass < 2; ++pass) {
+	for (size_t run = 0; run < kRuns; ++run) {
+		g.runStart[run] = static_cast<GLsizei>(ordered.size() * 3);
 		for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-			const bool both = !mesh.materials.empty() && t < mesh.materials.size() && twoSided(mesh.materials[t]);
-			if (both == (pass == 1))
+			const uint8_t m = g.closed ? mesh.materials[t] : 0;
+			const bool both = twoSided(m), shiny = glossy(m);
+			const bool inRun = run == kOneSidedMatte ? !both && !shiny : run == kTwoSidedMatte ? both && !shiny
+									  : run == kTwoSidedGlossy ? both && shiny
+									  : !both && shiny;
+			if (inRun)
 				ordered.push_back(mesh.triangles[t]);
 		}
-		if (pass == 0)
-			g.oneSidedIndexCount = static_cast<GLsizei>(ordered.size() * 3);
 	}
-	if (mesh.materials.empty())
-		g.oneSidedIndexCount = 0; /* no materials: nothing is known to be closed */
+	g.runStart[kRuns] = static_cast<GLsizei>(ordered.size() * 3);
 	gl_.glGenBuffers(1, &g.indices);
 	gl_.glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices);
 	gl_.glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(ordered.size() * 12), ordered.data(), GL_STATIC_DRAW);
@@ -612,8 +662,10 @@ std::array<float, 9> normalMatrix(const std::array<float, 16> &m)
 	float det = a * A + b * B + c * C;
 	if (std::fabs(det) < 1e-20f)
 		det = 1.0f;
-	/* inverse = adj / det with adj = cofactor^T; inverse transpose = cofactor / det (column-major). */
-	return {A / det, B / det, C / det, D / det, E / det, F / det, G / det, H / det, I / det};
+	/* The inverse transpose is the cofactor matrix / det; A, B, C are row 0 of it, so the columns are
+	 * (A, D, G), (B, E, H), (C, F, I). Stored row by row it was the inverse, which turned the normals
+	 * against the head (the two-sided flip then lit half a turned cheek from behind: a seam). */
+	return {A / det, D / det, G / det, B / det, E / det, H / det, C / det, F / det, I / det};
 }
 
 int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem> items, const RenderOutput &out)
@@ -660,40 +712,41 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 	gl_.glClearBufferfv(GL_DEPTH, 0, &one);
 
 	const std::array<float, 16> proj = projection(cam, params.mirror);
-	for (const Program *p : {&morphProgram_, &program_}) {
-		gl_.glUseProgram(p->id);
-		gl_.glUniformMatrix4fv(p->uProjection, 1, GL_FALSE, proj.data());
-		gl_.glUniform1f(p->uLightIntensity, params.lightIntensity);
-	}
+	const unsigned depthBit = wantDepth ? kDepthBit : 0;
 	for (const DrawItem &it : items) {
 		const GpuMesh &g = meshes_[it.meshId];
-		const Program &p = g.morphTexture ? morphProgram_ : program_;
-		gl_.glUseProgram(p.id);
-		if (g.morphTexture) {
-			gl_.glActiveTexture(GL_TEXTURE0);
-			gl_.glBindTexture(GL_TEXTURE_BUFFER, g.morphTexture);
-			gl_.glUniform1fv(p.uMorphWeights, kMaxMorphShapes, g.morphWeights.data());
-		}
 		const std::array<float, 9> nm = normalMatrix(it.modelToCamera);
-		gl_.glUniformMatrix4fv(p.uModelToCamera, 1, GL_FALSE, it.modelToCamera.data());
-		gl_.glUniformMatrix3fv(p.uNormalToCamera, 1, GL_FALSE, nm.data());
+		/* Counter-clockwise outside in model space; the row flip of the projection reverses the
+		 * winding on screen, and mirror or a reflecting transform reverse it again. */
+		const float det = nm[0] * (nm[4] * nm[8] - nm[5] * nm[7]) - nm[3] * (nm[1] * nm[8] - nm[2] * nm[7]) +
+				  nm[6] * (nm[1] * nm[5] - nm[2] * nm[4]);
+		gl_.glFrontFace(params.mirror != (det < 0) ? GL_CCW : GL_CW);
 		gl_.glBindVertexArray(g.vao);
-		if (cullBackFaces_ && g.oneSidedIndexCount > 0) {
-			/* Counter-clockwise outside in model space; the row flip of the projection reverses
-			 * the winding on screen, and mirror or a reflecting transform reverse it again. */
-			const float det = nm[0] * (nm[4] * nm[8] - nm[5] * nm[7]) - nm[3] * (nm[1] * nm[8] - nm[2] * nm[7]) +
-					  nm[6] * (nm[1] * nm[5] - nm[2] * nm[4]);
-			const bool flipped = params.mirror != (det < 0);
-			gl_.glFrontFace(flipped ? GL_CCW : GL_CW);
-			gl_.glEnable(GL_CULL_FACE);
-			gl_.glDrawElements(GL_TRIANGLES, g.oneSidedIndexCount, GL_UNSIGNED_INT, nullptr);
-			gl_.glDisable(GL_CULL_FACE);
-			const size_t offset = static_cast<size_t>(g.oneSidedIndexCount) * sizeof(uint32_t);
-			gl_.glDrawElements(GL_TRIANGLES, g.indexCount - g.oneSidedIndexCount, GL_UNSIGNED_INT,
-					   reinterpret_cast<const void *>(offset));
-		} else {
-			gl_.glDrawElements(GL_TRIANGLES, g.indexCount, GL_UNSIGNED_INT, nullptr);
+		const bool cull = cullBackFaces_ && g.closed;
+		for (size_t run = 0; run < kRuns; ++run) {
+			const GLsizei first = g.runStart[run], count = g.runStart[run + 1] - first;
+			if (count == 0)
+				continue;
+			const bool shiny = run == kTwoSidedGlossy || run == kOneSidedGlossy;
+			const Program &p = programs_[(g.morphTexture ? kMorphBit : 0) | (shiny ? kGlossyBit : 0) | depthBit];
+			gl_.glUseProgram(p.id);
+			gl_.glUniformMatrix4fv(p.uProjection, 1, GL_FALSE, proj.data());
+			gl_.glUniform1f(p.uLightIntensity, params.lightIntensity);
+			gl_.glUniformMatrix4fv(p.uModelToCamera, 1, GL_FALSE, it.modelToCamera.data());
+			gl_.glUniformMatrix3fv(p.uNormalToCamera, 1, GL_FALSE, nm.data());
+			if (g.morphTexture) {
+				gl_.glActiveTexture(GL_TEXTURE0);
+				gl_.glBindTexture(GL_TEXTURE_BUFFER, g.morphTexture);
+				gl_.glUniform1fv(p.uMorphWeights, kMaxMorphShapes, g.morphWeights.data());
+			}
+			if (cull && (run == kOneSidedMatte || run == kOneSidedGlossy))
+				gl_.glEnable(GL_CULL_FACE);
+			else
+				gl_.glDisable(GL_CULL_FACE);
+			gl_.glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+					   reinterpret_cast<const void *>(static_cast<size_t>(first) * sizeof(uint32_t)));
 		}
+		gl_.glDisable(GL_CULL_FACE);
 	}
 	gl_.glBindVertexArray(0);
 

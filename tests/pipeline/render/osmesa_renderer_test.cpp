@@ -146,6 +146,41 @@ TEST(OsmesaRenderer, SphereSilhouetteMatchesProjection)
 	EXPECT_EQ(f.depth[0], 0.0f);
 }
 
+/* A uniform sphere turned about its centre looks the same: the normals must turn with the surface.
+ * (They once turned the other way, which lit a turned head's cheek from behind: a seam.) */
+TEST(OsmesaRenderer, NormalsTurnWithTheMesh)
+{
+	auto r = createRenderer(320, 240);
+	ASSERT_NE(r, nullptr);
+	int id = r->addMesh(sphere(0.1f, 48, 96));
+	ASSERT_GE(id, 0);
+	RenderParams p;
+	p.camera = {320, 240, 400, 400, 159.5f, 119.5f, 0.1f, 10.0f};
+	Frame straight(p.camera);
+	DrawItem it = at(id, 0, 0, -0.8f);
+	ASSERT_EQ(r->render(p, std::span(&it, 1), straight.out()), 0);
+	for (float angle : {0.6f, -1.1f, 2.5f}) {
+		/* Turned about y, then tipped about x: column-major rotation, same centre. */
+		const float c = std::cos(angle), s = std::sin(angle), c2 = std::cos(0.5f * angle), s2 = std::sin(0.5f * angle);
+		DrawItem turned = it;
+		turned.modelToCamera = {c, s * s2, -s * c2, 0, 0, c2, s2, 0, s, -c * s2, c * c2, 0, 0, 0, -0.8f, 1};
+		Frame f(p.camera);
+		ASSERT_EQ(r->render(p, std::span(&turned, 1), f.out()), 0);
+		double diff = 0;
+		int lit = 0;
+		for (size_t i = 0; i < f.depth.size(); ++i) {
+			if (straight.depth[i] <= 0 || f.depth[i] <= 0)
+				continue;
+			++lit;
+			for (int k = 0; k < 3; ++k)
+				diff += std::abs(static_cast<int>(f.rgba[4 * i + k]) - static_cast<int>(straight.rgba[4 * i + k]));
+		}
+		ASSERT_GT(lit, 5000);
+		/* Tessellation differences only; normals turned the wrong way differ by tens of levels. */
+		EXPECT_LT(diff / (3.0 * lit), 1.5) << "angle " << angle;
+	}
+}
+
 TEST(OsmesaRenderer, TopRowFirstAndMirror)
 {
 	auto r = createRenderer(320, 240);
