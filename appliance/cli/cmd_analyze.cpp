@@ -389,6 +389,10 @@ int analyze(int argc, char **argv)
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
+	app.add_option("--noise-step-clamp", options.expression.noiseStepClamp,
+		       "a frame-to-frame step enters the noise estimate clamped at this many sigmas");
+	app.add_option("--occluded-landmarks", options.occludedLandmarks,
+		       "hold the measurements while this many landmarks lie on an occluder (0: off)");
 	app.add_option("--normaliser-rate", options.normaliserRate,
 		       "EMA rate of the inner eye distance after the first 30 frames (0: frozen, the default)");
 	app.add_flag("!--lid-opening", options.definitions.upperLidFromBridge,

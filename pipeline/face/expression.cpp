@@ -198,10 +198,14 @@ void ExpressionEstimator::estimateRanges() noexcept
 	}
 }
 
-void ExpressionEstimator::update(const Measurements &m, float sampleWeight) noexcept
+void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask) noexcept
 {
+	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
+	auto held = [&](int i) { return (heldBits >> i & 1u) != 0; };
 	const bool sampled = options_.estimator == RangeEstimator::Paper || options_.estimator == RangeEstimator::MedianTrimmed;
 	for (int i = 0; i < kMeasurementCount; ++i) {
+		if (held(i))
+			continue;
 		const float g = m[size_t(i)];
 		if (sampled) {
 			sets_[size_t(i)].add(g, sampleWeight);
@@ -225,12 +229,15 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight) noex
 	++frames_;
 
 	for (int i = 0; i < kMeasurementCount; ++i) {
+		if (held(i))
+			continue; /* its normalised value stays the last one seen */
 		const Range &r = ranges_[size_t(i)];
 		const float raw = m[size_t(i)];
 		/* Noise: frame-to-frame steps of a still face are landmark jitter; sigma = 0.886 E|step| for
 		 * Gaussian noise. Expressions move slowly against 30 fps, so they barely enter it. */
 		if (frames_ > 1) {
-			const float step = std::min(std::fabs(raw - last_[size_t(i)]), 6.0f * std::max(noise_[size_t(i)], 1e-4f));
+			const float step = std::min(std::fabs(raw - last_[size_t(i)]),
+						   options_.noiseStepClamp * std::max(noise_[size_t(i)], 1e-4f));
 			noise_[size_t(i)] += options_.noiseRate * (0.886f * step - noise_[size_t(i)]);
 		} else {
 			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);

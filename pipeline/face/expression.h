@@ -58,6 +58,7 @@ struct ExpressionOptions {
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
 	float noiseDeadZoneSigmas = 3.0f;  /* dead zone around rest in the measurement's own noise sigmas (0: off) */
 	float noiseRate = 0.05f;           /* EMA rate of the noise estimate (frame-to-frame steps) */
+	float noiseStepClamp = 6.0f;       /* a step enters the noise estimate clamped at this many sigmas */
 	float noiseInitial = 0.02f;        /* first noise guess, as a share of the prior range */
 	int rangeUpdateInterval = 2;   /* frames between range re-estimations (the bidirectional merge is O(n^2)) */
 	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
@@ -81,8 +82,12 @@ public:
 	void configure(const ExpressionOptions &options);
 	/** \brief Forget everything learned (a new person). */
 	void reset();
-	/** \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. */
-	void update(const Measurements &m, float sampleWeight) noexcept;
+	/**
+	 * \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. The
+	 * measurements whose bit is set in `heldMask` (bit i = Measurement i; e.g. occluded by a hand) add no
+	 * sample and keep their last normalised value.
+	 */
+	void update(const Measurements &m, float sampleWeight, uint32_t heldMask = 0) noexcept;
 	const BlendshapeWeights &weights() const { return weights_; }
 	/** \brief The signed normalised value of each measurement in [-1, 1] from the last update. */
 	const std::array<float, kMeasurementCount> &normalised() const { return normalised_; }

@@ -57,6 +57,7 @@ struct Track {
 	float innerEyeM = 0.0f; /* the person's inner eye corner distance, a slow average */
 	int innerEyeFrames = 0;
 	float sampleW = 0.0f;
+	uint32_t heldMeasurements = 0; /* measurements on an occluded part of the face this frame */
 	cv::Mat rvec, tvec;
 	bool pnpValid = false;
 	ExpressionEstimator expr;
@@ -495,8 +496,12 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 	std::nth_element(sorted.begin(), sorted.begin() + nValid / 2, sorted.begin() + nValid);
 	const float faceMm = sorted[size_t(nValid / 2)];
 	int accepted = 0;
+	int occluded = 0;
 	for (int i = 0; i < kLandmarkCount; ++i) {
 		float d = z[size_t(i)];
+		/* The nose (27-35) stands in front of the face by itself; the jaw line (0-16) borders the background. */
+		if (((i >= 17 && i <= 26) || i >= 36) && d > 0.0f && d < faceMm - options.occluderInFrontMm)
+			++occluded;
 		/* Holes and edges (a landmark on the background or a hand): use the face's depth. */
 		const bool valid = d && std::fabs(d - faceMm) <= 80.0f;
 		if (!valid)
@@ -509,6 +514,10 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 	}
 	if (accepted < int(options.minValidDepthFraction * kLandmarkCount))
 		return false;
+	/* dlib fits one shape to the whole face: a hand over one eye moves the mouth's landmarks too (on
+	 * hand_occlusion.json noseSneer and mouthPucker read 1.0 while only an eye was covered), so an occluder
+	 * anywhere holds every measurement. */
+	t.heldMeasurements = options.occludedLandmarks > 0 && occluded >= options.occludedLandmarks ? kAllMeasurements : 0u;
 	if (options.poseAnchorFrames > 0 && t.anchorCount < options.poseAnchorFrames)
 		updateAnchor(t);
 	/* Frontalise with the anchored pose: the measurements are taken in the generic face's frame. */
@@ -610,6 +619,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 {
 	t.faceFound = false;
 	t.measValid = false;
+	t.heldMeasurements = 0;
 	const int w = ctx.frame->width, h = ctx.frame->height;
 	bool lifted = false;
 	if (ctx.depth) {
@@ -794,7 +804,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
 		for (auto &t : s.tracks)
 			if (t.active && t.measValid)
-				t.expr.update(t.meas, t.sampleW);
+				t.expr.update(t.meas, t.sampleW, t.heldMeasurements);
 	});
 	for (auto &s : m.stages)
 		if (s->configure(options.width, options.height) < 0)

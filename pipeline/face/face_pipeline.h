@@ -33,6 +33,11 @@ struct FacePipelineOptions {
 	float minValidDepthFraction = 0.5f; /* of the landmarks: below it, the frame is processed RGB-only */
 	bool rgbOnly = false;             /* ignore depth entirely (video files) */
 	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
+	/* Occlusion (a hand): a brow, eye or mouth landmark whose depth lies this far in front of the face's
+	 * median is on an occluder; with occludedLandmarks of them, every measurement is held this frame,
+	 * neither sampled nor updated, so the weights keep their last values (0: off). */
+	float occluderInFrontMm = 40.0f;
+	int occludedLandmarks = 2;
 	/* The ICP reference's frame comes from the generic head's fit at the first frame; the generic face's
 	 * rigid landmarks (nose, eye corners) lifted with depth then anchor the head frame over this many frames
 	 * (0: off, the ICP fit alone). */

@@ -37,6 +37,10 @@ enum class Measurement : int {
 };
 
 inline constexpr int kMeasurementCount = int(Measurement::Count);
+static_assert(kMeasurementCount <= 32, "a measurement mask is a uint32_t");
+
+/** \brief Every measurement, as a mask bit per measurement. */
+inline constexpr uint32_t kAllMeasurements = (1u << kMeasurementCount) - 1u;
 using Measurements = std::array<float, kMeasurementCount>;
 
 inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNames = {

@@ -259,18 +259,29 @@ TEST(Measurements, NormalisedByInnerEyeDistance)
 	EXPECT_NEAR(open[size_t(Measurement::MouthOpen)] - m[size_t(Measurement::MouthOpen)], 0.02f / w, 1e-4f);
 }
 
+namespace {
+
+/* 10 s of a person: mostly neutral, opening the mouth now and then. */
+struct JawTraining {
+	ExpressionEstimator e;
+	Measurements closed{}, open{};
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	JawTraining()
+	{
+		e.configure(ExpressionOptions{});
+		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
+		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
+		for (int i = 0; i < 300; ++i)
+			e.update(i % 10 < 7 ? closed : open, 0.9f);
+	}
+};
+
+} /* namespace */
+
 TEST(Expression, JawOpenFollowsTheMouthAndResetForgets)
 {
-	ExpressionOptions o;
-	ExpressionEstimator e;
-	e.configure(o);
-	Measurements closed{}, open{};
-	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
-	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
-	const size_t jaw = *blendshapeIndex("jawOpen");
-	/* 10 s of a person: mostly neutral, opening the mouth now and then */
-	for (int i = 0; i < 300; ++i)
-		e.update(i % 10 < 7 ? closed : open, 0.9f);
+	JawTraining t;
+	auto &[e, closed, open, jaw] = t;
 	for (int i = 0; i < 5; ++i)
 		e.update(closed, 0.9f);
 	EXPECT_LT(e.weights()[jaw], 0.1f);
@@ -280,6 +291,28 @@ TEST(Expression, JawOpenFollowsTheMouthAndResetForgets)
 	e.reset();
 	EXPECT_EQ(e.weights()[jaw], 0.0f);
 	EXPECT_EQ(e.sampleSet(Measurement::MouthOpen).samples().size(), 0u);
+}
+
+TEST(Expression, HeldMeasurementsKeepTheirWeightAndAddNoSamples)
+{
+	JawTraining t;
+	auto &[e, closed, open, jaw] = t;
+	for (int i = 0; i < 5; ++i)
+		e.update(open, 0.9f);
+	const float before = e.weights()[jaw];
+	ASSERT_GT(before, 0.8f);
+	const double weightBefore = e.sampleSet(Measurement::MouthOpen).totalWeight();
+	/* An occluder over the face: what dlib reports there (here: a closed mouth) must not move the weight. */
+	for (int i = 0; i < 10; ++i)
+		e.update(closed, 0.9f, kAllMeasurements);
+	EXPECT_NEAR(e.weights()[jaw], before, 0.01f); /* the output smoothing still settles */
+	EXPECT_EQ(e.sampleSet(Measurement::MouthOpen).totalWeight(), weightBefore);
+	/* Only the mouth opening held: it keeps its value while the others update. */
+	e.update(closed, 0.9f, 1u << int(Measurement::MouthOpen));
+	EXPECT_NEAR(e.weights()[jaw], before, 0.01f); /* the output smoothing still settles */
+	for (int i = 0; i < 5; ++i)
+		e.update(closed, 0.9f);
+	EXPECT_LT(e.weights()[jaw], 0.1f);
 }
 
 TEST(Expression, AtLeastTwentyShapesDriven)
