@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace facekiosk::driver {
@@ -100,6 +101,17 @@ int packDepth10(std::span<const uint16_t> values, std::span<uint8_t> packed)
 
 namespace {
 
+class SerialDemosaic : public cv::ParallelLoopBody
+{
+public:
+	SerialDemosaic(const cv::Mat &src, cv::Mat &dst) : src_(src), dst_(dst) {}
+	void operator()(const cv::Range &) const override { cv::cvtColor(src_, dst_, cv::COLOR_BayerGB2RGB); }
+
+private:
+	const cv::Mat &src_;
+	cv::Mat &dst_;
+};
+
 bool validBayerSizes(size_t bayerBytes, size_t rgbBytes, int width, int height)
 {
 	if (width < 2 || height < 2 || width % 2 || height % 2)
@@ -118,7 +130,14 @@ int bayerGrbgToRgb(std::span<const uint8_t> bayer, std::span<uint8_t> rgb, int w
 	 * pattern by the second row's second and third pixels, so our G R / B G is its "GB". */
 	const cv::Mat src(height, width, CV_8UC1, const_cast<uint8_t *>(bayer.data()));
 	cv::Mat dst(height, width, CV_8UC3, rgb.data());
-	cv::cvtColor(src, dst, cv::COLOR_BayerGB2RGB);
+	/*
+	 * On this thread only. cvtColor splits a 640x480 frame into 5 stripes for OpenCV's thread pool;
+	 * waking the pool and its workers' spin-wait cost more CPU than the 0.15 ms job (VM, 2 vCPUs:
+	 * a worker thread used 3x the consumer's CPU). OpenCV runs a parallel_for_ nested in another one
+	 * serially, and a one-iteration parallel_for_ runs on the caller.
+	 */
+	const SerialDemosaic body(src, dst);
+	cv::parallel_for_(cv::Range(0, 1), body);
 	return 0;
 }
 

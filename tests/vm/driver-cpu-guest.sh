@@ -5,8 +5,10 @@
 # alternating rounds on the same attached device, our client and libfreenect's client each stream
 # depth+colour until FRAMES frames of each arrived. Each round prints
 #   FKVM-CPU client=<ours|freenect> round=<n> cpu_s=.. wall_s=.. frames_depth=.. frames_rgb=.. threads=..
-# (cpu_s: the client's own getrusage user+sys from its first frame to the last; threads: per-thread
-# user+sys ticks of the whole run from /proc/<pid>/task/*/stat, sampled every second).
+#            server_ticks=.. guest_busy_idle_ticks=..
+# (the client's line: cpu_s its own getrusage user+sys from its first frame to the last, threads each
+# thread's user+sys ms since it started; then the server's ticks and the whole guest's busy:idle ticks
+# over the run, in 10 ms ticks).
 H=/mnt/host
 T=$(mktemp -d)
 . $H/params.env             # FRAMES, ROUNDS
@@ -38,19 +40,6 @@ modprobe -r gspca_kinect 2>/dev/null
 note "attached: $(lsusb | grep 045e | tr '\n' ' ')"
 echo "FKVM-CPU-INFO kernel=$(uname -r) cpus=$(nproc) frames=$FRAMES rounds=$ROUNDS"
 
-# sample PID: append "tid comm ticks" for every thread (utime+stime, fields 14 and 15 of
-# /proc/PID/task/TID/stat) to $T/threads.txt; a thread's last line is its total.
-sample() {
-	for t in /proc/$1/task/*; do
-		s=$(cat $t/stat 2>/dev/null) || continue
-		c=$(tr ' ,:' '___' < $t/comm 2>/dev/null)
-		rest=${s##*) } # comm may contain spaces: skip up to its closing parenthesis
-		set -- $rest
-		shift 11
-		echo "${t##*/} $c $(($1 + $2))"
-	done >> $T/threads.txt
-}
-
 # ticks PID: user+sys ticks of a whole process
 ticks() { s=$(cat /proc/$1/stat); set -- ${s##*) }; echo $((${12} + ${13})); }
 # cpu: "busy idle" ticks of the whole guest from /proc/stat
@@ -59,15 +48,7 @@ cpu() { awk '$1 == "cpu" { print $2 + $3 + $4 + $7 + $8, $5 + $6 }' /proc/stat; 
 run() { # name command...
 	name=$1; shift
 	srv0=$(ticks $SERVER_PID); cpu0=$(cpu)
-	"$@" > $T/out.txt 2> $T/err.txt &
-	pid=$!
-	: > $T/threads.txt
-	while kill -0 $pid 2>/dev/null; do
-		sample $pid
-		sleep 2
-	done
-	last=$(awk '{ t[$1] = $2 ":" $3 } END { for (k in t) printf "%s,", t[k] }' $T/threads.txt)
-	wait $pid
+	"$@" > $T/out.txt 2> $T/err.txt
 	rc=$?
 	srv1=$(ticks $SERVER_PID); cpu1=$(cpu)
 	guest="server_ticks=$((srv1 - srv0)) guest_busy_idle_ticks=$(echo $cpu0 $cpu1 | awk '{ print $3 - $1 ":" $4 - $2 }')"
@@ -75,7 +56,7 @@ run() { # name command...
 	if [ $rc -ne 0 ] || [ -z "$line" ]; then
 		echo "FKVM-CPU-ERROR client=$name round=$round rc=$rc $(tail -3 $T/err.txt | tr '\n' ' ')"
 	else
-		echo "FKVM-CPU client=$name round=$round $line threads=$last $guest"
+		echo "FKVM-CPU client=$name round=$round $line $guest"
 	fi
 }
 

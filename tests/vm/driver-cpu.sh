@@ -10,7 +10,7 @@
 # TCG inflates every absolute number; the ratio of the two clients in one boot is the figure.
 # Not a CI test (docs/PERFORMANCE.md "Driver"). Needs qemu-system-x86_64 and an image built by
 # tests/vm/build-image.sh (the boot test's prepare step): $FACEKIOSK_VM_IMAGE, else the newest in
-# $FACEKIOSK_VM_CACHE (default /var/cache/facekiosk-vm). Artifacts in BUILD_DIR/vm-driver-cpu/.
+# $FACEKIOSK_VM_CACHE (default /var/cache/facekiosk-vm). Artifacts in BUILD_DIR/vm-driver-cpu-MODE/.
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -31,7 +31,8 @@ done
 libfreenect=$(ldd "$theirs" | awk '/libfreenect\.so/ { print $3 }')
 [ -f "$libfreenect" ] || { echo "driver-cpu.sh: libfreenect.so not found (libfreenect-dev)" >&2; exit 1; }
 
-work=$build/vm-driver-cpu
+mode=${FACEKIOSK_VM_ACCEL:-icount}
+work=$build/vm-driver-cpu-$mode
 share=$work/share
 rm -rf "$share"
 mkdir -p "$share/out" "$share/lib"
@@ -50,7 +51,7 @@ echo "driver-cpu.sh: image $image, $rounds rounds x $frames frame pairs per clie
 # guest CPU time is then an instruction count, independent of the host's load, and the paced server
 # (inside the guest, on the guest's clock) still delivers 30 fps of guest time.
 # FACEKIOSK_VM_ACCEL=mttcg: the boot test's two vCPUs on wall-clock time instead (noisy under load).
-if [ "${FACEKIOSK_VM_ACCEL:-icount}" = mttcg ]; then
+if [ "$mode" = mttcg ]; then
 	accel=(-accel tcg,thread=multi -smp 2)
 else
 	accel=(-accel tcg -icount shift=0,sleep=on -smp 1)

@@ -2,7 +2,7 @@
  * Our side of bench_cpu: KinectDevice + the libusb transport stream 11-bit depth and Bayer colour,
  * and a consumer thread unpacks depth and demosaics colour (the same work libfreenect does for
  * FREENECT_DEPTH_11BIT + FREENECT_VIDEO_RGB) until NFRAMES of each arrived; prints the line
- *   cpu_s=<user+sys> wall_s=<from first frame> frames_depth=<n> frames_rgb=<n>
+ *   cpu_s=<user+sys> wall_s=<from first frame> frames_depth=<n> frames_rgb=<n> threads=<name:ms,...>
  */
 #include <sys/resource.h>
 
@@ -16,6 +16,7 @@
 
 #include "driver/conversions.h"
 #include "driver/kinect_device.h"
+#include "tests/driver/bench/thread_ticks.h"
 
 using namespace facekiosk::driver;
 
@@ -112,8 +113,10 @@ int main(int argc, char **argv)
 	}
 	const double cpu = cpuNow() - cpu0;
 	const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+	std::printf("cpu_s=%.4f wall_s=%.4f frames_depth=%d frames_rgb=%d", cpu, wall, frames[0], frames[1]);
+	printThreadTicks(stdout); /* before stop(): the driver's threads still exist */
+	std::printf("\n");
 	device->stop();
 	device.reset();
-	std::printf("cpu_s=%.4f wall_s=%.4f frames_depth=%d frames_rgb=%d\n", cpu, wall, frames[0], frames[1]);
 	return frames[0] >= want && frames[1] >= want ? 0 : 1;
 }

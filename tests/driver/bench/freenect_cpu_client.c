@@ -1,7 +1,7 @@
 /*
  * CPU reference client for bench_cpu: Debian's libfreenect streams FREENECT_DEPTH_11BIT and
  * FREENECT_VIDEO_RGB (its own unpack and demosaic) until NFRAMES of each arrived, then prints
- *   cpu_s=<user+sys> wall_s=<from first frame> frames_depth=<n> frames_rgb=<n>
+ *   cpu_s=<user+sys> wall_s=<from first frame> frames_depth=<n> frames_rgb=<n> threads=<name:ms,...>
  * measured with getrusage(RUSAGE_SELF) from the first frame to the last.
  */
 #include <libfreenect.h>
@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <sys/resource.h>
 #include <time.h>
+
+#include "tests/driver/bench/thread_ticks.h"
 
 static int depthFrames, videoFrames, want;
 static double cpu0, wall0;
@@ -76,10 +78,12 @@ int main(int argc, char **argv)
 			break;
 	}
 	const double cpu = cpuNow() - cpu0, wall = wallNow() - wall0;
+	printf("cpu_s=%.4f wall_s=%.4f frames_depth=%d frames_rgb=%d", cpu, wall, depthFrames, videoFrames);
+	printThreadTicks(stdout);
+	printf("\n");
 	freenect_stop_depth(dev);
 	freenect_stop_video(dev);
 	freenect_close_device(dev);
 	freenect_shutdown(ctx);
-	printf("cpu_s=%.4f wall_s=%.4f frames_depth=%d frames_rgb=%d\n", cpu, wall, depthFrames, videoFrames);
 	return depthFrames >= want && videoFrames >= want ? 0 : 1;
 }

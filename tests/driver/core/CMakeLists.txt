@@ -1,9 +1,12 @@
 # Unit tests of the host side of the driver: protocol, assembly, conversions, registration, device
 # logic over a fake transport. The device-level tests against the emulator carry the label "replay".
+# The demosaic test compares with cv::cvtColor itself.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 facekiosk_add_test(facekiosk-test-driver-core
 	SOURCES test_kinect_protocol.cpp test_packet_assembler.cpp test_conversions.cpp
-	LIBS facekiosk_driver facekiosk_alloc_counter
+	LIBS facekiosk_driver facekiosk_alloc_counter opencv_core opencv_imgproc
 	LABELS unit)
+
 
 # KinectDevice over the emulator's in-process device model: protocol, faults and recovery, no libusb.
 if(TARGET facekiosk_emulator)

@@ -5,6 +5,8 @@
 #include <random>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "driver/conversions.h"
 #include "driver/kinect_protocol.h"
 #include "driver/registration.h"
@@ -84,6 +86,22 @@ TEST(Conversions, DemosaicRecoversFlatColour)
 			EXPECT_EQ(out[i + 1], 100) << x << "," << y;
 			EXPECT_EQ(out[i + 2], 30) << x << "," << y;
 		}
+}
+
+/* Running the demosaic on the calling thread changes nothing in the output: OpenCV's own call. */
+TEST(Conversions, DemosaicIsOpenCvsBayerGbToRgb)
+{
+	std::mt19937 rng(7);
+	for (auto [w, h] : {std::pair{kFrameWidth, kFrameHeight}, std::pair{64, 30}, std::pair{1280, 1024}}) {
+		std::vector<uint8_t> bayer(size_t(w) * h), out(size_t(w) * h * 3);
+		for (uint8_t &b : bayer)
+			b = uint8_t(rng());
+		ASSERT_EQ(bayerGrbgToRgb(bayer, out, w, h), 0);
+		cv::Mat reference;
+		cv::cvtColor(cv::Mat(h, w, CV_8UC1, bayer.data()), reference, cv::COLOR_BayerGB2RGB);
+		ASSERT_TRUE(reference.isContinuous());
+		EXPECT_TRUE(std::equal(out.begin(), out.end(), reference.data)) << w << "x" << h;
+	}
 }
 
 namespace {
