@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Compare `facekiosk analyze` output with a synthetic recording's truth.csv (docs/pipeline.md, Accuracy).
 
-usage: eval_accuracy.py truth.csv weights.csv [--skip-s 5] [--fps 30] [--measurements meas.csv] [--json out.json]
+usage: eval_accuracy.py truth.csv weights.csv [--skip-s 5] [--until-s T] [--fps 30] [--measurements meas.csv]
+                        [--json out.json]
 
 Each truth person is matched per frame to the analysed person nearest in (tx, ty, tz). Scored from --skip-s
-seconds after the person first appears in truth.csv. Prints Pearson r and MAE per key channel, the maximum
-weight over every channel on frames where the truth is neutral (and which channel reached it), the pose
+seconds after the person first appears in truth.csv (with --until-s, only frames before T seconds). Prints
+Pearson r and MAE per key channel, the maximum weight over every channel on frames where the truth is neutral
+(and which channel reached it), the pose
 error (median and p95) and the mean signed error of yaw, pitch and roll (a bias).
 --measurements (from `facekiosk analyze --measurements`): also the r of each key channel's raw driving
 measurement (signed as it drives the shape) against the truth weight, i.e. before any range estimation.
@@ -59,6 +61,11 @@ def main():
         i = args.index("--skip-s")
         skip = float(args[i + 1])
         del args[i:i + 2]
+    until = float("inf")
+    if "--until-s" in args:
+        i = args.index("--until-s")
+        until = float(args[i + 1])
+        del args[i:i + 2]
     if "--fps" in args:
         i = args.index("--fps")
         fps = float(args[i + 1])
@@ -94,7 +101,7 @@ def main():
                                                      "yaw", "pitch", "roll", "degraded")]
     for t in truth:
         f = int(t["frame"])
-        if f < first[t["person"]] + skip * fps:
+        if f < first[t["person"]] + skip * fps or f >= until * fps:
             continue
         scored += 1
         cands = byframe.get(f, [])
