@@ -40,7 +40,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	set(Measurement::BrowOuterL, P(26).y() - bridge);
 	set(Measurement::BrowOuterR, P(17).y() - bridge);
 	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
-	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.82 -> 0.92, docs/ACCURACY.md). */
+	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.87 -> 0.94, docs/ACCURACY.md). */
 	if (defs.upperLidFromBridge) {
 		const float lidRef = P(28).y();
 		set(Measurement::EyelidL, 0.5f * (P(43).y() + P(44).y()) - lidRef);
