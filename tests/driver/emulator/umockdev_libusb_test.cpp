@@ -317,6 +317,10 @@ long residentKb()
  */
 TEST_F(UmockdevLibusb, StreamingKeepsNoMemoryPerUrb)
 {
+#if defined(__SANITIZE_ADDRESS__)
+	/* ASan's quarantine keeps freed memory resident: about 1 kB per URB of churn, not a leak. */
+	GTEST_SKIP() << "resident set size is not meaningful under AddressSanitizer";
+#endif
 	start();
 	cam_ = openCamera();
 	ASSERT_TRUE(cam_);
