@@ -1,7 +1,8 @@
 # Driver benchmarks (Google Benchmark, build*/bin/facekiosk-bench-driver-*).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc) # BM_DemosaicPaced's plain cv::cvtColor
 facekiosk_add_benchmark(facekiosk-bench-driver-conversions
 	SOURCES bench_conversions.cpp
-	LIBS facekiosk_driver)
+	LIBS facekiosk_driver opencv_core opencv_imgproc)
 
 # CPU of our driver against Debian's libfreenect on the same paced emulated stream (side by side).
 pkg_check_modules(BENCH_FREENECT IMPORTED_TARGET libfreenect)
