@@ -191,9 +191,9 @@ void HeadBuilder::buildSkin()
 	rings_ = std::max(40, s_.rows);
 	columns_ = std::max(48, s_.columns);
 	/* Rings over the polar angle, dense from the brows to the chin; columns dense over the face. */
-	theta_ = warpedSamples(rings_ + 2, 0.0, 180.0, 80.0, 162.0, 3.5, false);
+	theta_ = warpedSamples(rings_ + 2, 0.0, 180.0, 80.0, 162.0, 4.2, false);
 	theta_ = std::vector<double>(theta_.begin() + 1, theta_.end() - 1);
-	std::vector<double> ph = warpedSamples(columns_, -kPi, kPi, -1.75, 1.75, 3.2, true);
+	std::vector<double> ph = warpedSamples(columns_, -kPi, kPi, -1.75, 1.75, 3.8, true);
 	phi_ = ph;
 	const double sc = s_.headScale;
 	gridBase_ = static_cast<uint32_t>(pos_.size());
@@ -346,7 +346,7 @@ void HeadBuilder::colourSkin()
 				double q = 1 - (x / mw) * (x / mw);
 				double yU = mouthY_ + 0.0075 * s_.lipScale * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1);
 				double yL = mouthY_ - 0.0095 * s_.lipScale * std::pow(q, 0.75);
-				double in = smoothstep(yU + 0.0006, yU - 0.0006, y) * smoothstep(yL - 0.0006, yL + 0.0006, y);
+				double in = smoothstep(yU + 0.0011, yU - 0.0011, y) * smoothstep(yL - 0.0011, yL + 0.0011, y); /* over about a ring: no steps */
 				if (in > 0.5)
 					m = Material::Lips;
 				col = mixRgb(col, s_.lipRgb, in);
@@ -492,9 +492,13 @@ void HeadBuilder::buildEye(int side)
 		alphas.push_back(pupil * i / 3);
 	for (int i = 1; i <= 6; ++i)
 		alphas.push_back(pupil + (iris - pupil) * i / 6);
-	for (int i = 1; i <= 14; ++i)
-		alphas.push_back(iris + (kPi - 0.02 - iris) * i / 14);
-	const int seg = 40;
+	/* The sclera: fine where it shows in the opening (the lids hide it beyond about 1.2 rad, even
+	 * with the eye turned 30 degrees), coarse towards the hidden back. */
+	for (int i = 1; i <= 5; ++i)
+		alphas.push_back(iris + (1.25 - iris) * i / 5);
+	for (int i = 1; i <= 3; ++i)
+		alphas.push_back(1.25 + (kPi - 0.02 - 1.25) * i / 3);
+	const int seg = 32;
 	uint32_t pole = add({c[0], c[1], c[2] + re}, {0.005f, 0.005f, 0.005f}, Material::Pupil);
 	std::vector<uint32_t> prev;
 	for (size_t a = 0; a < alphas.size(); ++a) {
@@ -583,7 +587,7 @@ void HeadBuilder::buildTeeth(bool upper)
 void HeadBuilder::buildNeck()
 {
 	const double sc = s_.headScale;
-	const int seg = 48, rings = 10;
+	const int seg = 48, rings = 7; /* straight but for the flare at the bottom */
 	uint32_t first = static_cast<uint32_t>(pos_.size());
 	for (int r = 0; r <= rings; ++r) {
 		double y = (-0.045 - 0.130 * r / rings) * sc;

@@ -16,8 +16,8 @@ namespace facekiosk::pipeline {
  */
 struct HeadStyle {
 	std::string name = "ada";
-	int rows = 120;    /* latitude rings of the skin (denser over the face) */
-	int columns = 128; /* vertices per ring (denser over the face) */
+	int rows = 108;    /* latitude rings of the skin (denser over the face) */
+	int columns = 116; /* vertices per ring (denser over the face) */
 	float headScale = 1.0f;
 	float widthScale = 1.0f;  /* x */
 	float jawWidth = 1.0f;    /* lower-face width factor */
