@@ -1,4 +1,5 @@
 /* The whole face pipeline on analytic depth heads with a landmark detector that knows the truth. */
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -29,6 +30,9 @@ public:
 	const FaceResult &step(bool withDepth = true)
 	{
 		facekiosk::test::renderDepth(heads_, ColorIntrinsics{}, 640, 480, 2600, &depth_);
+		for (int v = occluder.y0; v < occluder.y1; ++v) /* a hand held in front of the face */
+			for (int u = occluder.x0; u < occluder.x1; ++u)
+				depth_[size_t(v) * 640 + u] = occluderMm;
 		FaceFrame f;
 		f.rgb = rgb_.data();
 		f.depthMm = withDepth ? depth_.data() : nullptr;
@@ -46,6 +50,8 @@ public:
 		return pipeline_->process(f);
 	}
 	std::vector<SceneHead> heads_;
+	PixelRect occluder{};
+	uint16_t occluderMm = 0;
 	facekiosk::test::TruthDetector *detector_ = nullptr;
 	std::unique_ptr<FacePipeline> pipeline_;
 
@@ -170,6 +176,57 @@ TEST(FacePipeline, JawOpenFromLandmarks)
 	for (int i = 0; i < 6; ++i)
 		r = &s.step();
 	EXPECT_GT(r->people[0].weights[jaw], 0.7f);
+}
+
+namespace {
+
+/* A hand over the mouth: what the detector reports there must not drive the weights (they hold). */
+void occludeTheOpenMouth(bool hold, float *jawBefore, float *jawDuring)
+{
+	FacePipelineOptions options;
+	options.occludedLandmarks = hold ? 2 : 0;
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}}, options);
+	ASSERT_TRUE(s.pipeline_);
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	for (int i = 0; i < 200; ++i) {
+		s.detector_->mouthOpenM = (i / 20) % 3 == 2 ? 0.03f : 0.0f;
+		s.step();
+	}
+	s.detector_->mouthOpenM = 0.03f;
+	for (int i = 0; i < 6; ++i)
+		s.step();
+	*jawBefore = s.step().people[0].weights[jaw];
+	LandmarkPoints p;
+	s.detector_->points3d(s.heads_[0], &p);
+	PixelRect mouth{640, 480, 0, 0};
+	for (int i = 48; i < kLandmarkCount; ++i) {
+		mouth.x0 = std::min(mouth.x0, int(p[size_t(i)].x()) - 4);
+		mouth.y0 = std::min(mouth.y0, int(p[size_t(i)].y()) - 4);
+		mouth.x1 = std::max(mouth.x1, int(p[size_t(i)].x()) + 5);
+		mouth.y1 = std::max(mouth.y1, int(p[size_t(i)].y()) + 5);
+	}
+	s.occluder = mouth;
+	s.occluderMm = 480; /* the face's surface is at about 0.6 m: a hand 12 cm in front of it */
+	s.detector_->mouthOpenM = 0.0f;
+	const FaceResult *r = nullptr;
+	for (int i = 0; i < 10; ++i)
+		r = &s.step();
+	ASSERT_EQ(r->personCount, 1);
+	*jawDuring = r->people[0].weights[jaw];
+}
+
+} /* namespace */
+
+TEST(FacePipeline, AHandOverTheMouthHoldsTheWeights)
+{
+	float before = 0, during = 0;
+	occludeTheOpenMouth(true, &before, &during);
+	EXPECT_GT(before, 0.7f);
+	EXPECT_GT(during, 0.7f);
+	/* The same without the hold: the occluded mouth reads closed. */
+	occludeTheOpenMouth(false, &before, &during);
+	EXPECT_GT(before, 0.7f);
+	EXPECT_LT(during, 0.15f);
 }
 
 TEST(FacePipeline, RgbOnlyFallbackIsDegradedWithAPnpPose)
