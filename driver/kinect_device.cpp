@@ -15,6 +15,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kEventTimeoutMs = 50;
+/* After a replug the motor may enumerate after the camera: how long to look for it before warning. */
+constexpr auto kMotorGrace = std::chrono::seconds(2);
 constexpr auto kReplyPollInterval = std::chrono::microseconds(100);
 
 FrameGeometry depthGeometry(DepthFormat format)
@@ -88,6 +90,7 @@ int KinectDevice::open()
 		   info.hasMotor ? "yes" : "no");
 	opened_ = true;
 	connected_ = true;
+	noteMotorLocked(true);
 	if (!eventThread_.joinable())
 		eventThread_ = std::thread([this] { eventLoop(); });
 	if (!supervisorThread_.joinable())
@@ -435,6 +438,11 @@ void KinectDevice::supervisorLoop()
 			continue;
 		}
 		arrivedHint_ = false;
+		if (connected_ && opened_ && motorMissing_) {
+			lock.unlock();
+			retryMotor();
+			lock.lock();
+		}
 		if (connected_ || !opened_)
 			continue;
 		lock.unlock();
@@ -472,7 +480,33 @@ bool KinectDevice::tryReopen()
 		return false;
 	}
 	replugs_++;
+	noteMotorLocked(false);
 	return true;
+}
+
+void KinectDevice::noteMotorLocked(bool warned)
+{
+	const TransportDeviceInfo &info = transport_->info();
+	motorMissing_ = info.model == KinectModel::Model1414 && !info.hasMotor;
+	motorMissingSince_ = Clock::now();
+	motorWarned_ = warned; /* open() has logged a missing motor already */
+}
+
+void KinectDevice::retryMotor()
+{
+	std::lock_guard lock(controlMutex_);
+	if (!connected_ || quit_ || !motorMissing_)
+		return;
+	if (transport_->openMotor(false) == 0) {
+		motorMissing_ = false;
+		log().info("Kinect motor 045e:02b0 found {} ms after the camera",
+			   std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - motorMissingSince_).count());
+		return;
+	}
+	if (!motorWarned_ && Clock::now() - motorMissingSince_ > kMotorGrace) {
+		motorWarned_ = true;
+		log().warn("Kinect motor 045e:02b0 not found; tilt, LED and accelerometer unavailable until it appears");
+	}
 }
 
 } /* namespace facekiosk::driver */

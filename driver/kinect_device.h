@@ -1,6 +1,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -106,6 +107,9 @@ private:
 	void eventLoop();
 	void supervisorLoop();
 	bool tryReopen();
+	/* A 1414 whose motor was not found with the camera: the supervisor retries it (retryMotor()). */
+	void noteMotorLocked(bool warned);
+	void retryMotor();
 
 	struct AtomicStats {
 		std::atomic<uint64_t> frames{0}, lostPackets{0}, badPackets{0}, droppedFrames{0}, resyncs{0},
@@ -139,6 +143,10 @@ private:
 	std::condition_variable supervisorCv_;
 	bool lostPending_ = false;
 	bool arrivedHint_ = false;
+	/* Under controlMutex_; motorMissing_ is also read by the supervisor as a cheap hint. */
+	std::atomic<bool> motorMissing_{false};
+	bool motorWarned_ = false;
+	std::chrono::steady_clock::time_point motorMissingSince_;
 	std::thread eventThread_;
 	std::thread supervisorThread_;
 };

@@ -177,7 +177,7 @@ public:
 				continue;
 			ret = openCamera(list[i], desc, *model);
 			if (ret == 0 && *model == KinectModel::Model1414)
-				openMotor(list, n, list[i]);
+				(void)openMotorFrom(list, n, list[i]); /* optional: streaming goes on without it */
 			break;
 		}
 		libusb_free_device_list(list, 1);
@@ -209,6 +209,25 @@ public:
 	}
 
 	const TransportDeviceInfo &info() const override { return info_; }
+
+	int openMotor(bool logErrors) override
+	{
+		libusb_device *camera = cameraDevice_.load();
+		if (motor_)
+			return 0;
+		if (!camera_ || !camera || lost_ || info_.model != KinectModel::Model1414)
+			return -ENODEV;
+		libusb_device **list = nullptr;
+		const ssize_t n = libusb_get_device_list(ctx_, &list);
+		if (n < 0)
+			return errnoFromLibusb(int(n));
+		const bool saved = logErrors_;
+		logErrors_ = logErrors;
+		const int ret = openMotorFrom(list, n, camera);
+		logErrors_ = saved;
+		libusb_free_device_list(list, 1);
+		return ret;
+	}
 
 	int control(UsbFunction function, uint8_t requestType, uint8_t request, uint16_t value, uint16_t index,
 		    std::span<uint8_t> data, unsigned timeoutMs) override
@@ -349,7 +368,11 @@ private:
 		}
 	}
 
-	void openMotor(libusb_device **list, ssize_t n, libusb_device *camera)
+	/*
+	 * The camera and the motor are separate USB devices behind the Kinect's hub: after a replug the
+	 * camera may be back before the motor is enumerated, so a missing motor is retried (openMotor()).
+	 */
+	int openMotorFrom(libusb_device **list, ssize_t n, libusb_device *camera)
 	{
 		/* libfreenect's sibling rule: same parent hub first, else any motor on the same bus. */
 		libusb_device *best = nullptr;
@@ -363,20 +386,23 @@ private:
 				best = list[i];
 		}
 		if (!best) {
-			log().warn("Kinect motor 045e:02b0 not found; tilt, LED and accelerometer unavailable");
-			return;
+			if (logErrors_)
+				log().warn("Kinect motor 045e:02b0 not found; tilt, LED and accelerometer unavailable");
+			return -ENODEV;
 		}
 		int ret = libusb_open(best, &motor_);
 		if (ret == LIBUSB_SUCCESS)
 			ret = libusb_claim_interface(motor_, 0);
 		if (ret != LIBUSB_SUCCESS) {
-			log().warn("opening the Kinect motor failed: {}, ignoring", libusb_error_name(ret));
+			if (logErrors_)
+				log().warn("opening the Kinect motor failed: {}, ignoring", libusb_error_name(ret));
 			if (motor_)
 				libusb_close(motor_);
 			motor_ = nullptr;
-			return;
+			return errnoFromLibusb(ret);
 		}
 		info_.hasMotor = true;
+		return 0;
 	}
 
 	void stopRing(Ring &r)
@@ -477,8 +503,10 @@ int LIBUSB_CALL hotplugCallback(libusb_context *, libusb_device *dev, libusb_hot
 			self->markLost();
 	} else if (event == LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED) {
 		libusb_device_descriptor desc;
-		if (libusb_get_device_descriptor(dev, &desc) == LIBUSB_SUCCESS &&
-		    modelFromCameraIds(desc.idVendor, desc.idProduct, desc.bcdDevice) && self->listener())
+		if (libusb_get_device_descriptor(dev, &desc) != LIBUSB_SUCCESS || !self->listener())
+			return 0;
+		if (modelFromCameraIds(desc.idVendor, desc.idProduct, desc.bcdDevice) ||
+		    (desc.idVendor == kVendorMicrosoft && desc.idProduct == kPidNuiMotor))
 			self->listener()->onDeviceArrived();
 	}
 	return 0; /* stay registered */

@@ -15,6 +15,7 @@ constexpr double kGravity = 9.80665;
 
 bool Motor::available() const
 {
+	std::lock_guard lock(*mutex_); /* the supervisor opens a late motor (after a replug) under it */
 	return transport_->info().hasMotor;
 }
 

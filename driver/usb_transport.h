@@ -6,6 +6,7 @@
  * touches libusb; tests substitute an in-process one (tests/driver/core/model_transport.h).
  */
 
+#include <cerrno>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -42,7 +43,10 @@ public:
 	virtual void onTransferDone(StreamType stream) = 0;
 	/** \brief The device is gone (NO_DEVICE on a transfer, hotplug "left"). Called once per loss. */
 	virtual void onDeviceLost() = 0;
-	/** \brief Hotplug saw a Kinect camera arrive (a hint to retry open() now). */
+	/**
+	 * \brief Hotplug saw a Kinect camera or motor arrive: a hint to retry open(), or openMotor() when
+	 * the camera came back before its motor (they are separate USB devices, enumerated one by one).
+	 */
 	virtual void onDeviceArrived() {}
 };
 
@@ -71,6 +75,13 @@ public:
 	/** \brief Stop the iso rings, release interfaces, re-attach kernel drivers, close. Idempotent. */
 	virtual void close() = 0;
 	virtual const TransportDeviceInfo &info() const = 0;
+
+	/**
+	 * \brief Find and open the 1414's motor if open() did not (it enumerated after the camera, as
+	 * after a replug). Sets info().hasMotor. \return 0 (open, or already), -ENODEV (no camera open,
+	 * no motor present, or a model whose motor we do not drive), -errno (logged if logErrors)
+	 */
+	[[nodiscard]] virtual int openMotor([[maybe_unused]] bool logErrors) { return info().hasMotor ? 0 : -ENODEV; }
 
 	/**
 	 * \brief A synchronous control transfer on `function`'s EP0. IN when bit 7 of requestType is set.

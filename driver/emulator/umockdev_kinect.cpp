@@ -137,6 +137,8 @@ struct UmockdevKinect::Impl {
 	std::recursive_mutex lock;
 	GMainContext *workerContext = nullptr; /* where the handlers run; parked reaps wake there */
 	bool replugging = false;
+	bool motorPending = false; /* replugged camera, motor due at motorDue */
+	Clock::time_point motorDue;
 
 	~Impl();
 	bool addDevice(Function function);
@@ -273,13 +275,27 @@ void UmockdevKinect::Impl::checkHotplug()
 		if (due && Clock::now() >= *due && !replugging) {
 			replugging = true;
 			model->replug();
-			if (!addDevice(Function::Camera) || !addDevice(Function::Motor))
+			const bool ok = addDevice(Function::Camera);
+			motorDue = Clock::now() + std::chrono::milliseconds(options.motorReplugLagMs);
+			motorPending = true;
+			if (!ok)
 				log().error("emulator: replug failed");
 			dueUs[0] = dueUs[1] = 0;
 			stats.replugs++;
 			replugging = false;
 			log().info("emulator: replugged as {}", camera ? camera->devnode : "?");
 		}
+	}
+	if (motorPending && !model->connected())
+		motorPending = false; /* unplugged again before the motor came back */
+	if (motorPending && Clock::now() >= motorDue && !replugging) {
+		motorPending = false;
+		replugging = true;
+		if (!addDevice(Function::Motor))
+			log().error("emulator: replugging the motor failed");
+		else if (options.motorReplugLagMs > 0)
+			log().info("emulator: motor replugged as {}", motor->devnode);
+		replugging = false;
 	}
 }
 

@@ -14,6 +14,11 @@ namespace facekiosk::driver::emu {
 struct UmockdevOptions {
 	/* Complete iso URBs in real time (125 us per packet per endpoint) instead of as fast as reaped. */
 	bool pace = false;
+	/*
+	 * On replug the motor is added this long after the camera (two devices behind the Kinect's hub
+	 * enumerate one by one), so tests can check that a host finds a motor that comes back late.
+	 */
+	int motorReplugLagMs = 0;
 };
 
 struct UmockdevStats {

@@ -39,7 +39,8 @@ if(TARGET facekiosk AND TARGET facekiosk-emulator)
 		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"dropped_frames\":[1-9]")
 	add_test(NAME probe-emulator-unplug COMMAND facekiosk-emulator --pace --faults unplug=20,replug=300 -- ${probe} --frames 40)
 	set_tests_properties(probe-emulator-unplug PROPERTIES
-		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"replug_events\":1,.*\"unplug_events\":1")
+		PASS_REGULAR_EXPRESSION "\"complete\":true.*\"replug_events\":1,.*\"unplug_events\":1"
+		FAIL_REGULAR_EXPRESSION "motor 045e:02b0 not found")
 	# Without the emulator (this host has no Kinect): one clear message, exit status 1.
 	add_test(NAME probe-no-kinect COMMAND ${probe} --frames 1)
 	set_tests_properties(probe-no-kinect PROPERTIES PASS_REGULAR_EXPRESSION "\"error\":\"no Kinect found")

@@ -34,14 +34,14 @@ struct LibusbRun {
 	std::unique_ptr<KinectDevice> device;
 	bool unplugFault = false;
 
-	explicit LibusbRun(const std::string &faults, bool pace = false)
+	explicit LibusbRun(const std::string &faults, bool pace = false, int motorReplugLagMs = 0)
 	{
 		emu::DeviceOptions opts;
 		opts.faults = *emu::parseFaultSpec(faults);
 		opts.seed = 5;
 		unplugFault = opts.faults.unplugAfterFrames >= 0;
 		emulator = emu::EmulatorThread::create(std::make_unique<PatternSource>(defaultCalibration()), opts,
-						       emu::UmockdevOptions{pace});
+						       emu::UmockdevOptions{pace, motorReplugLagMs});
 		if (!emulator)
 			return;
 		/* umockdev serves control transfers slowly while iso URBs stream (tens of ms each, more under
@@ -160,6 +160,36 @@ TEST(LibusbReplay, UnplugIsAnEventWithin100msAndReplugResumes)
 	EXPECT_GE(st.frames, 38u);
 	run.expectAccounted(StreamType::Depth, 1);
 	run.expectAccounted(StreamType::Video, 1);
+}
+
+/*
+ * The camera and the motor come back as two devices, the motor after the camera: the driver reopens the
+ * camera at once and must find the motor afterwards (it logged "motor not found" and stayed without it).
+ */
+TEST(LibusbReplay, MotorWorksAfterReplug)
+{
+	/* The motor comes back well after the driver has the camera streaming again. */
+	LibusbRun run("unplug=10,replug=300", true, 600);
+	run.streamUntil(25);
+	ASSERT_EQ(run.device->replugEvents(), 1u);
+	Motor &motor = run.device->motor();
+	const auto end = std::chrono::steady_clock::now() + 5s;
+	while (!motor.available() && std::chrono::steady_clock::now() < end)
+		std::this_thread::sleep_for(10ms);
+	ASSERT_TRUE(motor.available()) << "the re-plugged Kinect's motor 045e:02b0 was not re-opened";
+	ASSERT_EQ(motor.setLed(Led::Red), 0);
+	ASSERT_EQ(motor.setTilt(12), 0);
+	/* The emulated servo moves a few degrees per state read; the accelerometer follows the tilt. */
+	MotorState state{};
+	for (int i = 0; i < 20 && !(Motor::tiltDegrees(state) == 12 && state.tiltStatus == uint8_t(TiltStatus::Stopped)); i++)
+		ASSERT_EQ(motor.readState(&state), 0);
+	EXPECT_EQ(Motor::tiltDegrees(state), 12);
+	EXPECT_EQ(state.tiltStatus, uint8_t(TiltStatus::Stopped));
+	EXPECT_GT(state.accelZ, 0);
+	run.emulator->invoke([](emu::DeviceModel &m, const emu::UmockdevKinect &) {
+		EXPECT_EQ(m.led(), Led::Red);
+		EXPECT_EQ(Motor::tiltDegrees(m.motorState()), 12);
+	});
 }
 
 TEST(LibusbReplay, LostEventArrivesWithin100ms)
