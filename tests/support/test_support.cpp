@@ -76,7 +76,15 @@ std::filesystem::path sourceDir()
 std::filesystem::path makeTempDir(const std::string &tag)
 {
 	static std::once_flag registered;
-	std::call_once(registered, [] { std::atexit(removeTempDirs); });
+	/*
+	 * The list first: a static constructed after the atexit() call is destroyed before the handler
+	 * runs, which then read freed paths (a segfault in libumockdev-preload's openat(), elsewhere
+	 * silently nothing removed).
+	 */
+	std::call_once(registered, [] {
+		tempDirs();
+		std::atexit(removeTempDirs);
+	});
 	std::string pattern = (std::filesystem::temp_directory_path() / ("facekiosk-" + tag + "-XXXXXX")).string();
 	if (!mkdtemp(pattern.data()))
 		return {};
