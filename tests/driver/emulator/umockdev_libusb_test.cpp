@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <thread>
 #include <vector>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -400,6 +402,39 @@ TEST_F(UmockdevLibusb, UnplugCompletesTransfersWithNoDeviceAndReplugIsAHotplugEv
 	std::vector<uint8_t> reply;
 	EXPECT_EQ(command(uint16_t(Opcode::GetFixedParams), {0, 0, 0, 0, 0}, &reply), 0);
 	libusb_hotplug_deregister_callback(ctx_, hp);
+}
+
+/*
+ * A process under libumockdev-preload removes its makeTempDir() directories at exit without crashing.
+ * The at-exit handler used to run after the list's destructor and hand freed paths to remove_all():
+ * the preload's openat() segfaulted on them (exit status 139); without the preload nothing was removed.
+ */
+TEST(UmockdevPreload, TempDirsAreRemovedAtExitWithoutACrash)
+{
+	int fds[2];
+	ASSERT_EQ(pipe(fds), 0);
+	const pid_t child = fork();
+	ASSERT_GE(child, 0);
+	if (child == 0) {
+		close(fds[0]);
+		const std::filesystem::path dir = test::makeTempDir("preload-exit");
+		std::ofstream(dir / "file") << "x";
+		const std::string s = dir.string();
+		const bool written = write(fds[1], s.data(), s.size()) == ssize_t(s.size());
+		close(fds[1]);
+		std::exit(written && !s.empty() ? 0 : 3); /* runs the at-exit handlers */
+	}
+	close(fds[1]);
+	char buf[4096];
+	const ssize_t n = read(fds[0], buf, sizeof(buf));
+	close(fds[0]);
+	int status = 0;
+	ASSERT_EQ(waitpid(child, &status, 0), child);
+	ASSERT_GT(n, 0);
+	const std::filesystem::path dir(std::string(buf, size_t(n)));
+	ASSERT_TRUE(WIFEXITED(status)) << "the child died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+	EXPECT_EQ(WEXITSTATUS(status), 0);
+	EXPECT_FALSE(std::filesystem::exists(dir)) << dir << " was not removed at exit";
 }
 
 } /* namespace */
