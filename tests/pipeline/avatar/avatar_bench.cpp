@@ -30,8 +30,8 @@ const Avatar &ada()
 void BM_Generate67(benchmark::State &state)
 {
 	HeadStyle s = humanHeadStyle();
-	s.rows = 84;
-	s.columns = 88;
+	s.rows = 88; /* 10 351 vertices with the eyes, teeth and neck */
+	s.columns = 92;
 	ProceduralHead h = makeProceduralHead(s);
 	std::array<std::array<float, 3>, 68> lm;
 	for (size_t i = 0; i < 68; ++i)
