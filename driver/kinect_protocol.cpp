@@ -397,6 +397,64 @@ std::optional<MotorState> parseMotorState(std::span<const uint8_t> reply)
 	return s;
 }
 
+uint32_t audioLedCode(Led led)
+{
+	switch (led) {
+	case Led::Green:
+	case Led::Yellow: /* the audio path has no yellow */
+		return 3;
+	case Led::Red:
+		return 4;
+	case Led::BlinkGreen:
+		return 2;
+	case Led::Off:
+	case Led::BlinkRedYellow: /* libfreenect's fall-through: off */
+	default:
+		return 1;
+	}
+}
+
+int encodeAudioCommand(uint32_t tag, uint32_t arg1, uint32_t cmd, std::optional<uint32_t> arg2,
+		       std::span<uint8_t> out)
+{
+	const size_t bytes = arg2 ? kAudioCmdBytes : kAudioCmdBytes - 4;
+	if (out.size() < bytes)
+		return -EINVAL;
+	const uint32_t words[5] = {kAudioCmdMagic, tag, arg1, cmd, arg2.value_or(0)};
+	for (size_t i = 0; i < bytes / 4; i++)
+		writeLe32(out.data() + 4 * i, words[i]);
+	return int(bytes);
+}
+
+uint32_t audioTiltArg(double degrees)
+{
+	if (!(degrees == degrees))
+		degrees = 0.0; /* NaN */
+	degrees = std::clamp(degrees, -double(kMotorTiltLimitDeg), double(kMotorTiltLimitDeg));
+	return uint32_t(int32_t(degrees));
+}
+
+int parseAudioReply(std::span<const uint8_t> reply, uint32_t tag)
+{
+	if (reply.size() != kAudioReplyBytes || readLe32(reply.data()) != kAudioReplyMagic ||
+	    readLe32(reply.data() + 4) != tag)
+		return -EPROTO;
+	return readLe32(reply.data() + 8) == 0 ? 0 : -EIO;
+}
+
+std::optional<MotorState> parseAudioState(std::span<const uint8_t> reply)
+{
+	if (reply.size() != kAudioStateBytes)
+		return std::nullopt;
+	auto le32 = [&](size_t i) { return int32_t(readLe32(reply.data() + i)); };
+	MotorState s;
+	s.accelX = int16_t(le32(16));
+	s.accelY = int16_t(le32(20));
+	s.accelZ = int16_t(le32(24));
+	s.tiltHalfDegrees = int8_t(std::clamp<int64_t>(int64_t(le32(28)) * 2, -128, 127)); /* libfreenect: tilt_angle = tilt * 2 */
+	return s;
+}
+
 void encodeMotorState(const MotorState &state, std::span<uint8_t, kMotorStateBytes> out)
 {
 	auto be16 = [&](size_t i, int16_t v) {

@@ -352,6 +352,25 @@ constexpr uint8_t kAudioBulkIn = 0x81;
 constexpr uint32_t kAudioCmdLed = 0x10;
 constexpr uint32_t kAudioCmdTilt = 0x803b;
 constexpr uint32_t kAudioCmdState = 0x8032;
+constexpr size_t kAudioCmdBytes = 20;   /* 16 without arg2 (the state command) */
+constexpr size_t kAudioReplyBytes = 12;
+constexpr size_t kAudioStateBytes = 104; /* also the state command's arg1 */
+
+/*
+ * The wire codec of that path only: nothing opens the audio device yet (it answers only after the
+ * audios.bin firmware upload; docs/driver.md, "Known hardware issues").
+ */
+/** \brief The LED command's code (libfreenect's mapping: Yellow is solid green, BlinkRedYellow is 1 = off). */
+uint32_t audioLedCode(Led led);
+/** \brief magic, tag, arg1, cmd[, arg2], LE. \return bytes written (16 or 20), -EINVAL when `out` is short */
+[[nodiscard]] int encodeAudioCommand(uint32_t tag, uint32_t arg1, uint32_t cmd, std::optional<uint32_t> arg2,
+				     std::span<uint8_t> out);
+/** \brief The tilt command's arg2: whole degrees clamped to +-31, not doubled as on the 1414. */
+uint32_t audioTiltArg(double degrees);
+/** \brief The 12-byte status reply. \return 0, -EIO (non-zero status), -EPROTO (size, magic or tag) */
+[[nodiscard]] int parseAudioReply(std::span<const uint8_t> reply, uint32_t tag);
+/** \brief The 104-byte state IN: LE int32 x, y, z, tilt at bytes 16..31; no status (tiltStatus 0). */
+std::optional<MotorState> parseAudioState(std::span<const uint8_t> reply);
 
 /* ------------------------------------------------------------------------- LE helpers */
 

@@ -189,6 +189,53 @@ TEST(KinectProtocol, Motor)
 	EXPECT_FALSE(parseMotorState(std::span<const uint8_t>(buf, 9)));
 }
 
+/* docs/protocol.md §5.2 (libfreenect tilt.c): the 1473 / K4W motor commands on the audio device. */
+TEST(KinectProtocol, AudioMotorCommands)
+{
+	uint8_t cmd[kAudioCmdBytes];
+	ASSERT_EQ(encodeAudioCommand(7, 0, kAudioCmdLed, audioLedCode(Led::Red), cmd), 20);
+	const uint8_t led[20] = {0x09, 0x20, 0x02, 0x06, 7, 0, 0, 0, 0, 0, 0, 0, 0x10, 0, 0, 0, 4, 0, 0, 0};
+	EXPECT_EQ(std::vector<uint8_t>(cmd, cmd + 20), std::vector<uint8_t>(led, led + 20));
+	ASSERT_EQ(encodeAudioCommand(8, 0, kAudioCmdTilt, audioTiltArg(-12.7), cmd), 20);
+	EXPECT_EQ(readLe32(cmd + 12), 0x803bu);
+	EXPECT_EQ(int32_t(readLe32(cmd + 16)), -12); /* whole degrees, not doubled */
+	EXPECT_EQ(int32_t(audioTiltArg(40)), 31);
+	ASSERT_EQ(encodeAudioCommand(9, kAudioStateBytes, kAudioCmdState, std::nullopt, cmd), 16);
+	EXPECT_EQ(readLe32(cmd + 8), 0x68u);
+	EXPECT_EQ(encodeAudioCommand(9, 0, kAudioCmdState, std::nullopt, std::span<uint8_t>(cmd, 15)), -EINVAL);
+
+	EXPECT_EQ(audioLedCode(Led::Off), 1u);
+	EXPECT_EQ(audioLedCode(Led::BlinkGreen), 2u);
+	EXPECT_EQ(audioLedCode(Led::Green), 3u);
+	EXPECT_EQ(audioLedCode(Led::Yellow), 3u);
+	EXPECT_EQ(audioLedCode(Led::BlinkRedYellow), 1u);
+
+	uint8_t reply[kAudioReplyBytes];
+	writeLe32(reply, kAudioReplyMagic);
+	writeLe32(reply + 4, 9);
+	writeLe32(reply + 8, 0);
+	EXPECT_EQ(parseAudioReply(reply, 9), 0);
+	EXPECT_EQ(parseAudioReply(reply, 8), -EPROTO);
+	EXPECT_EQ(parseAudioReply(std::span<const uint8_t>(reply, 11), 9), -EPROTO);
+	writeLe32(reply + 8, 1);
+	EXPECT_EQ(parseAudioReply(reply, 9), -EIO);
+	writeLe32(reply, kAudioCmdMagic);
+	EXPECT_EQ(parseAudioReply(reply, 9), -EPROTO);
+
+	std::vector<uint8_t> state(kAudioStateBytes, 0xee);
+	writeLe32(state.data() + 16, uint32_t(-3));
+	writeLe32(state.data() + 20, uint32_t(-819));
+	writeLe32(state.data() + 24, 140);
+	writeLe32(state.data() + 28, uint32_t(-10));
+	const auto s = parseAudioState(state);
+	ASSERT_TRUE(s);
+	EXPECT_EQ(s->accelX, -3);
+	EXPECT_EQ(s->accelY, -819);
+	EXPECT_EQ(s->accelZ, 140);
+	EXPECT_EQ(s->tiltHalfDegrees, -20); /* half degrees, as the 1414 reports them */
+	EXPECT_FALSE(parseAudioState(std::span<const uint8_t>(state.data(), 103)));
+}
+
 TEST(KinectProtocol, StartSequences)
 {
 	auto d = depthStartSequence(DepthFormat::Packed11);

@@ -54,5 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			std::abort();
 	}
 	(void)parseMotorState(bytes);
+	(void)parseAudioState(bytes);
+	if (bytes.size() >= 4 && parseAudioReply(bytes, readLe32(bytes.data())) == 0 && bytes.size() != kAudioReplyBytes)
+		std::abort(); /* only a 12-byte reply can be accepted */
 	return 0;
 }
