@@ -393,6 +393,10 @@ int analyze(int argc, char **argv)
 		       "a frame-to-frame step enters the noise estimate clamped at this many sigmas");
 	app.add_option("--occluded-landmarks", options.occludedLandmarks,
 		       "hold the measurements while this many landmarks lie on an occluder (0: off)");
+	app.add_option("--sample-coverage-min", options.sampleCoverageMin,
+		       "with depth: frames with fewer landmarks on valid depth than this share add no sample (0: off)");
+	app.add_option("--sample-coverage-full", options.sampleCoverageFull,
+		       "with depth: frames from this share of landmarks on valid depth add samples at full weight");
 	app.add_option("--normaliser-rate", options.normaliserRate,
 		       "EMA rate of the inner eye distance after the first 30 frames (0: frozen, the default)");
 	app.add_flag("!--lid-opening", options.definitions.upperLidFromBridge,

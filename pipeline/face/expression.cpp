@@ -203,8 +203,10 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
 	auto held = [&](int i) { return (heldBits >> i & 1u) != 0; };
 	const bool sampled = options_.estimator == RangeEstimator::Paper || options_.estimator == RangeEstimator::MedianTrimmed;
+	/* Weight 0 is a frame that must not teach the ranges (no depth under the landmarks), even without weighting. */
+	const bool teaches = sampleWeight > 0.0f;
 	for (int i = 0; i < kMeasurementCount; ++i) {
-		if (held(i))
+		if (held(i) || !teaches)
 			continue;
 		const float g = m[size_t(i)];
 		if (sampled) {
@@ -223,7 +225,8 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 			mx += (med - mx) * options_.decayPerUpdate;
 		}
 	}
-	ownWeight_ += options_.samples.weighting ? std::clamp(sampleWeight, 0.0f, 1.0f) : 1.0f;
+	if (teaches)
+		ownWeight_ += options_.samples.weighting ? std::clamp(sampleWeight, 0.0f, 1.0f) : 1.0f;
 	if (frames_ % std::max(1, options_.rangeUpdateInterval) == 0)
 		estimateRanges();
 	++frames_;

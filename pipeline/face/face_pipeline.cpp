@@ -41,6 +41,7 @@ struct Track {
 	std::array<bool, kLandmarkCount> cameraValid{};
 	NearestReference reference;
 	bool degraded = false;
+	float depthCoverage = 0.0f; /* share of the landmarks with valid depth this frame (0: RGB-only lift) */
 	/* landmarks */
 	bool haveFace = false;
 	bool faceFound = false;
@@ -62,6 +63,20 @@ struct Track {
 	bool pnpValid = false;
 	ExpressionEstimator expr;
 };
+
+/*
+ * How much a depth frame's measurements may teach the ranges, from the share of landmarks on valid depth.
+ * Where depth is missing (nearer than the Kinect's range, shadows) the head pose is biased: at 0.5 m in
+ * distance.json the pitch was off by 7-11 deg, which rotates vertical measurements (eyelid +0.09, mouth
+ * corner -0.04) and taught a rest the face no longer had once the pose was right (mouthFrown_L 0.95 on a
+ * neutral face). Frames lifted without depth (the PnP fallback) frontalise with another pose and get 0.
+ */
+float depthReliability(float coverage, float minCoverage, float fullCoverage)
+{
+	if (fullCoverage <= minCoverage)
+		return coverage >= minCoverage ? 1.0f : 0.0f;
+	return std::clamp((coverage - minCoverage) / (fullCoverage - minCoverage), 0.0f, 1.0f);
+}
 
 PixelRect landmarkBounds(const LandmarkPoints &p)
 {
@@ -512,6 +527,7 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 		t.cameraM[size_t(i)] = Eigen::Vector3f((p.x() - K.cx) * zm / K.fx, -(p.y() - K.cy) * zm / K.fy, zm);
 		t.cameraValid[size_t(i)] = valid;
 	}
+	t.depthCoverage = float(accepted) / float(kLandmarkCount);
 	if (accepted < int(options.minValidDepthFraction * kLandmarkCount))
 		return false;
 	/* dlib fits one shape to the whole face: a hand over one eye moves the mouth's landmarks too (on
@@ -631,6 +647,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 			return;
 		t.faceFound = true;
 		t.degraded = false;
+		t.depthCoverage = 0.0f;
 		lifted = t.poseValid && liftWithDepth(t);
 		if (!lifted) /* too many holes at the landmarks: fall back to the RGB-only pose for this frame */
 			t.degraded = true;
@@ -670,6 +687,8 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,
 				 options.normalAlpha);
+	if (ctx.depth)
+		t.sampleW *= depthReliability(t.depthCoverage, options.sampleCoverageMin, options.sampleCoverageFull);
 }
 
 void FacePipeline::Impl::detectNewFacesRgb() noexcept

@@ -31,6 +31,11 @@ struct FacePipelineOptions {
 	int maxMissedFrames = 20;         /* a track survives this many frames without its head (occlusions) */
 	float trackMatchDistanceM = 0.25f;
 	float minValidDepthFraction = 0.5f; /* of the landmarks: below it, the frame is processed RGB-only */
+	/* With depth, a frame's sample weight is scaled by its landmarks' depth coverage: 0 below
+	 * sampleCoverageMin (and for frames lifted without depth), 1 from sampleCoverageFull. A poorly covered
+	 * face has a biased pose, and its measurements would teach a wrong rest (docs/ACCURACY.md, distance). */
+	float sampleCoverageMin = 0.7f;
+	float sampleCoverageFull = 0.85f;
 	bool rgbOnly = false;             /* ignore depth entirely (video files) */
 	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
 	/* Occlusion (a hand): a brow, eye or mouth landmark whose depth lies this far in front of the face's

@@ -315,6 +315,39 @@ TEST(Expression, HeldMeasurementsKeepTheirWeightAndAddNoSamples)
 	EXPECT_LT(e.weights()[jaw], 0.1f);
 }
 
+/* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
+ * so its frontalised measurements, are biased (distance.json at 0.5 m, docs/ACCURACY.md). */
+TEST(Expression, ZeroWeightFramesAreFollowedButTeachNothing)
+{
+	for (const bool weighting : {true, false}) {
+		SCOPED_TRACE(weighting ? "weighting" : "no weighting");
+		ExpressionOptions o;
+		o.samples.weighting = weighting;
+		ExpressionEstimator e;
+		e.configure(o);
+		Measurements closed{}, open{};
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
+		const size_t jaw = *blendshapeIndex("jawOpen");
+		/* 10 s of an open mouth, all at weight 0: the range stays the prior's and no sample is kept. */
+		for (int i = 0; i < 300; ++i)
+			e.update(open, 0.0f);
+		EXPECT_EQ(e.sampleSet(Measurement::MouthOpen).samples().size(), 0u);
+		const ExpressionEstimator::Range prior = e.ranges()[size_t(Measurement::MouthOpen)];
+		EXPECT_NEAR(prior.rest, o.measurements[size_t(Measurement::MouthOpen)].prior.rest, 1e-6f);
+		EXPECT_GT(e.weights()[jaw], 0.5f); /* still followed, against the prior */
+		for (int i = 0; i < 5; ++i)
+			e.update(closed, 0.0f);
+		EXPECT_LT(e.weights()[jaw], 0.1f);
+		/* The same frames at a real weight would have taught the open mouth as the rest. */
+		ExpressionEstimator taught;
+		taught.configure(o);
+		for (int i = 0; i < 300; ++i)
+			taught.update(open, 0.9f);
+		EXPECT_GT(taught.ranges()[size_t(Measurement::MouthOpen)].rest, prior.rest + 0.5f * open[0]);
+	}
+}
+
 TEST(Expression, AtLeastTwentyShapesDriven)
 {
 	std::array<bool, kBlendshapeCount> driven{};
