@@ -105,7 +105,6 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 		return;
 	}
 
-	/* Not makeTempDir(): its clean-up runs at exit, where libumockdev-preload's openat() crashes. */
 	ft::ScratchDir scratch("e2e-kinect");
 	const std::filesystem::path dir = scratch.path();
 	ft::NotifyListener notify((dir / "notify.sock").string());
@@ -118,8 +117,9 @@ TEST(ApplianceKinectEndToEnd, RealChain)
 	config.camera.retryIntervalMs = 200;
 	config.pipeline.attractAfterMs = 1000;
 	config.pipeline.switchingMs = 300;
-	/* The default avatars (ada, pip, builtin) from the packages the build made, as installed on the kiosk. */
+	/* The GL avatars from the packages the build made, as the Debian package installs them. */
 	config.avatar.directory = (ft::buildDir() / "share/facekiosk/avatars").string();
+	config.avatar.names = {"ada", "pip"};
 	ft::useTestOutputs(config, dir);
 	std::string error;
 	ASSERT_EQ(validateConfig(config, &error, embeddedAvatarNames()), 0) << error;

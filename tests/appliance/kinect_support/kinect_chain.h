@@ -41,8 +41,8 @@ inline constexpr int kEmulatorPriority = 5;
 int rerunUnderEmulator(const std::string &faults, const std::vector<std::string> &args, int emulatorPriority);
 
 /**
- * \brief A fresh temporary directory removed when this goes out of scope (under the emulator, the
- * at-exit clean-up of makeTempDir() crashes in libumockdev-preload's openat()).
+ * \brief A fresh temporary directory removed when this goes out of scope, not at exit as makeTempDir()'s
+ * are: the scratch space of one test is gone before the next starts.
  */
 class ScratchDir
 {

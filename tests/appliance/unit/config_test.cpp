@@ -191,12 +191,12 @@ TEST(Config, AvatarPackagePath)
 	EXPECT_EQ(validateConfig(c, &error), -ENOENT);
 }
 
-/* The defaults: the two GL avatars first, so the kiosk starts with "ada" (avatar.initial "" = the first). */
-TEST(Config, DefaultAvatarsAreTheGlOnes)
+/* avatar.initial "" starts with the first of avatar.names; a named one must be listed. */
+TEST(Config, InitialAvatarDefaultsToTheFirstName)
 {
 	Config c;
-	EXPECT_EQ(c.avatar.names, (std::vector<std::string>{"ada", "pip", "builtin"}));
 	EXPECT_TRUE(c.avatar.initial.empty());
+	c.avatar.names = {"ada", "pip", "builtin"};
 	std::string error;
 	const std::vector<std::string> embedded{"builtin", "ada", "pip"};
 	EXPECT_EQ(validateConfig(c, &error, embedded), 0) << error;
