@@ -93,17 +93,18 @@ public:
 			const std::filesystem::path package = avatarPackagePath(config_.avatar.directory, name);
 			const bool isDefault = std::find(defaults.begin(), defaults.end(), name) != defaults.end();
 			if (!package.empty() || !isDefault) {
+				/* A package gone since validation: the reader's error names the path it tried. */
+				const std::filesystem::path path =
+					package.empty() ? std::filesystem::path(config_.avatar.directory) / name : package;
 				std::string error;
-				avatar = pipeline::readAvatarPackage(package.empty() ? std::filesystem::path(config_.avatar.directory) / name
-										 : package,
-								     &error);
+				avatar = pipeline::readAvatarPackage(path, &error);
 				if (!avatar)
 					log().error("avatar.names: cannot read avatar '{}': {}", name, error);
 			}
 			/* A default avatar whose installed package (made at build time) is absent or unreadable is
 			 * generated from code: the same avatar, about a second of CPU at start instead of milliseconds. */
 			if (!avatar && isDefault) {
-				log().info("avatar.names: generating the default avatar '{}' (no package in {})", name,
+				log().info("avatar.names: generating the default avatar '{}' (no readable package in {})", name,
 					   config_.avatar.directory);
 				avatar = pipeline::buildDefaultAvatar(name);
 			}

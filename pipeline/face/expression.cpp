@@ -63,36 +63,29 @@ ExpressionOptions::defaultMeasurementConfigs(const MeasurementDefinitions &defs)
 {
 	std::array<MeasurementConfig, kMeasurementCount> c{};
 	auto set = [&](M m, RangeKind k, float rest, float low, float high) { c[size_t(m)] = {k, {rest, low, high}}; };
+	/* The face is symmetric: the left and right measurement of a pair share their prior. */
+	auto pair = [&](M left, M right, RangeKind k, float rest, float low, float high) {
+		set(left, k, rest, low, high);
+		set(right, k, rest, low, high);
+	};
 	set(M::MouthOpen, RangeKind::UniUp, 0.021f, 0.02f, 0.888f);
 	set(M::MouthWidth, RangeKind::Bi, 1.375f, 0.252f, 0.216f);
 	set(M::LipOffsetX, RangeKind::Bi, 0.0f, 0.168f, 0.168f);
-	if (defs.browDistance) {
-		set(M::BrowEyeL, RangeKind::Bi, 1.145f, 0.107f, 0.113f);
-		set(M::BrowEyeR, RangeKind::Bi, 1.145f, 0.107f, 0.113f);
-	} else {
-		set(M::BrowEyeL, RangeKind::Bi, 0.587f, 0.064f, 0.145f);
-		set(M::BrowEyeR, RangeKind::Bi, 0.587f, 0.064f, 0.145f);
-	}
-	set(M::BrowInnerL, RangeKind::Bi, 0.588f, 0.046f, 0.079f);
-	set(M::BrowInnerR, RangeKind::Bi, 0.588f, 0.046f, 0.079f);
-	set(M::BrowOuterL, RangeKind::Bi, 0.395f, 0.030f, 0.147f);
-	set(M::BrowOuterR, RangeKind::Bi, 0.395f, 0.030f, 0.147f);
-	if (defs.upperLidFromBridge) {
-		set(M::EyelidL, RangeKind::UniDown, 0.345f, 0.210f, 0.080f);
-		set(M::EyelidR, RangeKind::UniDown, 0.345f, 0.210f, 0.080f);
-	} else {
-		set(M::EyelidL, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
-		set(M::EyelidR, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
-	}
-	set(M::NostrilL, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
-	set(M::NostrilR, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
-	set(M::CornerL, RangeKind::Bi, 0.046f, 0.233f, 0.115f);
-	set(M::CornerR, RangeKind::Bi, 0.046f, 0.233f, 0.115f);
-	set(M::HalfWidthL, RangeKind::Bi, 0.687f, 0.126f, 0.190f);
-	set(M::HalfWidthR, RangeKind::Bi, 0.687f, 0.126f, 0.190f);
+	if (defs.browDistance)
+		pair(M::BrowEyeL, M::BrowEyeR, RangeKind::Bi, 1.145f, 0.107f, 0.113f);
+	else
+		pair(M::BrowEyeL, M::BrowEyeR, RangeKind::Bi, 0.587f, 0.064f, 0.145f);
+	pair(M::BrowInnerL, M::BrowInnerR, RangeKind::Bi, 0.588f, 0.046f, 0.079f);
+	pair(M::BrowOuterL, M::BrowOuterR, RangeKind::Bi, 0.395f, 0.030f, 0.147f);
+	if (defs.upperLidFromBridge)
+		pair(M::EyelidL, M::EyelidR, RangeKind::UniDown, 0.345f, 0.210f, 0.080f);
+	else
+		pair(M::EyelidL, M::EyelidR, RangeKind::UniDown, 0.225f, 0.195f, 0.072f);
+	pair(M::NostrilL, M::NostrilR, RangeKind::Bi, 1.192f, 0.165f, 0.073f);
+	pair(M::CornerL, M::CornerR, RangeKind::Bi, 0.046f, 0.233f, 0.115f);
+	pair(M::HalfWidthL, M::HalfWidthR, RangeKind::Bi, 0.687f, 0.126f, 0.190f);
 	set(M::MouthShiftX, RangeKind::Bi, 0.0f, 0.10f, 0.10f);
-	set(M::UpperLipL, RangeKind::Bi, 0.331f, 0.119f, 0.040f);
-	set(M::UpperLipR, RangeKind::Bi, 0.331f, 0.119f, 0.040f);
+	pair(M::UpperLipL, M::UpperLipR, RangeKind::Bi, 0.331f, 0.119f, 0.040f);
 	return c;
 }
 
