@@ -54,11 +54,13 @@ ControlTemplate jaw(const char *name, float dx, float dy, float dz)
 std::vector<ControlTemplate> authoredTemplates()
 {
 	std::vector<ControlTemplate> t;
-	t.push_back(shape("browDown_L", {{22, -0.018f, -0.045f, -0.004f}, {23, -0.012f, -0.046f, 0}, {24, 0, -0.038f, 0},
-					 {25, 0, -0.026f, 0}, {26, 0, -0.015f, 0}, {43, 0, -0.008f, 0}, {44, 0, -0.006f, 0}}));
-	t.push_back(shape("browInnerUp_L", {{22, 0, 0.065f, 0}, {23, 0, 0.055f, 0}, {24, 0, 0.030f, 0}, {25, 0, 0.012f, 0},
-					    {43, 0, 0.006f, 0}}));
-	t.push_back(shape("browOuterUp_L", {{24, 0, 0.032f, 0}, {25, 0, 0.055f, 0}, {26, 0, 0.058f, 0}, {44, 0, 0.006f, 0}}));
+	/* The brow moves are about 1.3 times session 3's: on the default avatars a brow raise and a
+	 * frown did not read at a glance (6 mm at most, on a forehead that cannot wrinkle). */
+	t.push_back(shape("browDown_L", {{22, -0.024f, -0.060f, -0.005f}, {23, -0.016f, -0.060f, 0}, {24, 0, -0.048f, 0},
+					 {25, 0, -0.032f, 0}, {26, 0, -0.018f, 0}, {43, 0, -0.010f, 0}, {44, 0, -0.007f, 0}}));
+	t.push_back(shape("browInnerUp_L", {{22, 0, 0.085f, 0}, {23, 0, 0.072f, 0}, {24, 0, 0.040f, 0}, {25, 0, 0.016f, 0},
+					    {43, 0, 0.008f, 0}}));
+	t.push_back(shape("browOuterUp_L", {{24, 0, 0.042f, 0}, {25, 0, 0.072f, 0}, {26, 0, 0.076f, 0}, {44, 0, 0.008f, 0}}));
 	t.push_back(shape("cheekPuff_L", {{11, 0.020f, 0, 0.010f}, {12, 0.030f, 0, 0.015f}, {13, 0.030f, 0.005f, 0.010f},
 					  {14, 0.015f, 0, 0}, {54, 0.008f, 0, 0.010f}, {64, 0.008f, 0, 0.010f},
 					  {53, 0, 0, 0.008f}, {55, 0, 0, 0.008f}}));

@@ -78,15 +78,18 @@ ProfileKey profileAt(double thetaDeg)
 		std::max(0.0, cr(p0.front, p1.front, p2.front, p3.front)), std::max(0.0, cr(p0.back, p1.back, p2.back, p3.back))};
 }
 
-/* Sample positions in [lo, hi] with a density that is `boost` times higher inside [a, b]. */
-std::vector<double> warpedSamples(int count, double lo, double hi, double a, double b, double boost, bool periodic)
+/* Sample positions in [lo, hi] with a density that is `boost` times higher inside [a, b] (and
+ * `boost2` times inside [a2, b2]). */
+std::vector<double> warpedSamples(int count, double lo, double hi, double a, double b, double boost, bool periodic,
+				  double a2 = 0, double b2 = 0, double boost2 = 1)
 {
 	constexpr int kFine = 4000;
 	std::vector<double> cdf(kFine + 1, 0.0);
 	for (int i = 1; i <= kFine; ++i) {
 		double x = lo + (hi - lo) * (i - 0.5) / kFine;
 		double inside = smoothstep(a - 0.15, a + 0.05, x) * (1 - smoothstep(b - 0.05, b + 0.15, x));
-		cdf[i] = cdf[i - 1] + 1.0 + (boost - 1.0) * inside;
+		double inside2 = smoothstep(a2 - 0.15, a2 + 0.05, x) * (1 - smoothstep(b2 - 0.05, b2 + 0.15, x));
+		cdf[i] = cdf[i - 1] + 1.0 + (boost - 1.0) * inside + (boost2 - 1.0) * inside2 * (1 - inside);
 	}
 	std::vector<double> out(count);
 	const int denom = periodic ? count : count - 1;
@@ -127,6 +130,8 @@ private:
 	void buildEye(int side);
 	void buildTeeth(bool upper);
 	void buildNeck();
+	void compressLowerFace();
+	void liftMouthCorners();
 	uint32_t nearestSkin(double x, double y) const;
 	std::vector<uint32_t> used_; /* landmark vertices already taken */
 	void pickLandmarks();
@@ -191,7 +196,9 @@ void HeadBuilder::buildSkin()
 	rings_ = std::max(40, s_.rows);
 	columns_ = std::max(48, s_.columns);
 	/* Rings over the polar angle, dense from the brows to the chin; columns dense over the face. */
-	theta_ = warpedSamples(rings_ + 2, 0.0, 180.0, 80.0, 162.0, 4.2, false);
+	/* Rings 2.6 times denser over the forehead's hairline too: the fringe's diagonal edge showed
+	 * the sparse rings there as steps. */
+	theta_ = warpedSamples(rings_ + 2, 0.0, 180.0, 80.0, 162.0, 4.2, false, 38.0, 80.0, 2.6);
 	theta_ = std::vector<double>(theta_.begin() + 1, theta_.end() - 1);
 	std::vector<double> ph = warpedSamples(columns_, -kPi, kPi, -1.75, 1.75, 3.8, true);
 	phi_ = ph;
@@ -281,7 +288,7 @@ void HeadBuilder::openEyes()
 				return 0.0;
 			double inner = side == 0 ? 1 - t : t; /* 0 at the inner corner */
 			double shape = std::sin(kPi * std::pow(inner, upper ? 0.85 : 1.1));
-			return upper ? 0.0056 * es * std::pow(shape, 0.8) : 0.0036 * es * std::pow(shape, 1.1);
+			return upper ? 0.0061 * es * std::pow(shape, 0.8) : 0.0036 * es * std::pow(shape, 1.1);
 		};
 		auto shift = [&](uint32_t v, double dy, bool upper) {
 			double reach = upper ? 0.016 * es : 0.011 * es;
@@ -340,6 +347,16 @@ void HeadBuilder::colourSkin()
 			Material m = Material::Skin;
 			col = mixRgb(col, s_.cheekRgb, 0.55 * gauss(ax, y, 0.046, -0.032, 0.015, 0.013));
 			col = mixRgb(col, s_.cheekRgb, 0.35 * gauss(x, y, 0, -0.030, 0.007, 0.008)); /* nose tip */
+			/* Painted occlusion where the lighting alone (no shadows) leaves the face flat: nostrils,
+			 * under the nose, the sides of the nose, the lid crease, under the lower lip and the chin. */
+			const std::array<float, 3> shade = mixRgb(s_.skinRgb, {0.10f, 0.04f, 0.03f}, 0.55);
+			const double ns = s_.noseScale;
+			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns, -0.0418, 0.0026 * ns, 0.0015));
+			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455, 0.009 * ns, 0.0022));
+			col = mixRgb(col, shade, 0.16 * gauss(ax, y, 0.0105 * ns, -0.022, 0.0035, 0.010));
+			col = mixRgb(col, shade, 0.22 * gauss(ax, y, eyeX_, eyeY_ + 0.0095 * s_.eyeScale, 0.011 * s_.eyeScale, 0.0022));
+			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, mouthY_ - 0.0150, 0.011, 0.0028));
+			col = mixRgb(col, shade, 0.45 * smoothstep(150.0, 172.0, theta_[r])); /* under the jaw */
 			/* Lips: between a cupid's-bow upper border and a round lower border. */
 			double mw = mouthHalfW_;
 			if (ax < mw && p[2] > 0) {
@@ -355,30 +372,52 @@ void HeadBuilder::colourSkin()
 			double t = (ax - 0.013 * s_.eyeSpacing) / (0.046 * s_.eyeSpacing);
 			if (t > -0.1 && t < 1.1 && p[2] > 0) {
 				double yb = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
-				double th = 0.0032 * (1.15 - 0.65 * t);
+				double th = 0.0032 * s_.browThickness * (1.15 - 0.65 * t);
 				double in = smoothstep(th, th * 0.55, std::fabs(y - yb)) * smoothstep(-0.1, 0.05, t) * smoothstep(1.1, 0.9, t);
-				in *= 0.75 + 0.25 * hash01(r, c);
+				in *= 0.85 + 0.15 * hash01(r, c);
 				if (in > 0.5)
 					m = Material::Brow;
 				col = mixRgb(col, s_.browRgb, in);
 			}
-			/* Hair: above a hairline that drops over the temples to the nape; pushed out for volume. */
-			double line = hl - (hl + 0.055) * smoothstep(0.55, 1.9, aphi) + 0.012 * gauss(aphi, 0, 1.25, 0, 0.2, 1);
-			/* A soft hairline: over a few rings, so the grid does not show as steps. */
-			double hair = smoothstep(line - 0.006, line + 0.007, y);
-			double volume = smoothstep(line - 0.004, line + 0.018, y);
+			/* Hair, a bob: above a hairline over the forehead that drops over the temples, then
+			 * beside the cheeks to the bob's edge, which goes round the back over the ears and the
+			 * nape (a bare skull cap with no ears read as a mannequin). */
+			const double hb = s_.hairBottomY * s_.headScale;
+			/* A side-swept fringe over the subject's left forehead (phi > 0): a straight helmet-like
+			 * hairline read as a cap. */
+			const double sweep = phi_[c] > 0 ? s_.fringeDropM * s_.headScale : 0.0;
+			auto lineAt = [&](double ap) {
+				double bottom = hb - 0.008 * (1 - smoothstep(1.3, 2.4, ap)); /* longer in front */
+				double temple = hl - (hl - 0.030 * s_.headScale) * smoothstep(0.40, 1.00, ap) -
+						sweep * smoothstep(0.05, 0.45, ap) * (1 - smoothstep(0.75, 1.05, ap));
+				return temple + (bottom - temple) * smoothstep(0.95, 1.25, ap);
+			};
+			const double line = lineAt(aphi);
+			/* The distance to the hairline across the surface: where the line drops steeply beside
+			 * the cheek, a step in y alone crossed each ring at a different column (a ladder). */
+			const double slope = (lineAt(aphi + 0.01) - lineAt(aphi - 0.01)) / (0.02 * 0.075 * s_.headScale);
+			const double d = (y - line) / std::sqrt(1 + slope * slope);
+			/* Soft over the forehead, over a few rings (no grid steps); a crisper edge at the bob. */
+			const double side = smoothstep(0.8, 1.1, aphi), k = 1 - 0.5 * side;
+			/* The colour turns before the volume rises: a skin-coloured bulge read as a bald band. */
+			double hair = smoothstep(-0.010 * k, 0.004 * k, d);
+			double volume = smoothstep(-0.002 * k, 0.018 * k, d);
 			if (volume > 0) {
 				double streak = 0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c);
+				/* The shadowed underside of the hair at the bob's edge. */
+				streak *= 1 - 0.45 * side * (1 - smoothstep(0.0, 0.012, d));
 				col = mixRgb(col, {static_cast<float>(s_.hairRgb[0] * streak), static_cast<float>(s_.hairRgb[1] * streak),
 						   static_cast<float>(s_.hairRgb[2] * streak)}, hair);
 				if (hair > 0.5)
 					m = Material::Hair;
 				V3 &q = pos_[v];
-				double len = std::sqrt(q[0] * q[0] + (q[1] - 0.01) * (q[1] - 0.01) + q[2] * q[2]);
-				double push = s_.hairVolumeM * volume * volume / std::max(len, 1e-6);
-				q[0] += q[0] * push;
-				q[1] += (q[1] - 0.01) * push;
-				q[2] += q[2] * push;
+				/* Out from the head's centre, horizontally below eye level: the bob hangs. */
+				V3 dir{q[0], q[1] > 0.01 ? q[1] - 0.01 : 0.15 * (q[1] - 0.01), q[2]};
+				double len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+				double thick = s_.hairVolumeM * (1 + s_.hairFlare * smoothstep(0.02, hb, y));
+				double push = thick * volume * volume / std::max(len, 1e-6);
+				for (int i = 0; i < 3; ++i)
+					q[i] += dir[i] * push;
 			}
 			rgb_[v] = col;
 			vmat_[v] = m;
@@ -393,7 +432,7 @@ void HeadBuilder::colourSkin()
 			rgb_[grid(sl.row - 1, c)] = mixRgb(rgb_[grid(sl.row - 1, c)], {0.03f, 0.02f, 0.02f}, 0.7);
 		}
 		for (uint32_t v : sl.lower)
-			rgb_[v] = mixRgb(rgb_[v], {0.25f, 0.12f, 0.10f}, 0.5);
+			rgb_[v] = mixRgb(rgb_[v], {0.25f, 0.12f, 0.10f}, 0.3);
 	}
 	rgb_[topPole_] = s_.hairRgb;
 }
@@ -485,7 +524,7 @@ void HeadBuilder::buildEye(int side)
 		[](int) { return Material::Skin; });
 
 	/* The eyeball: rings of constant angle from the gaze axis, so iris and pupil edges are rings. */
-	const double pupil = 0.17, iris = 0.47;
+	const double pupil = 0.17 * s_.irisScale, iris = 0.47 * s_.irisScale;
 	std::vector<double> alphas;
 	/* Coarse where nothing changes (the pupil disc, the hidden back): every triangle costs a frame. */
 	for (int i = 1; i <= 3; ++i)
@@ -589,13 +628,18 @@ void HeadBuilder::buildNeck()
 	const double sc = s_.headScale;
 	const int seg = 48, rings = 7; /* straight but for the flare at the bottom */
 	uint32_t first = static_cast<uint32_t>(pos_.size());
+	/* Narrower than the jaw (a neck as wide as the jaw read as a mannequin), set back under the
+	 * skull, darker just under the jaw where it would lie in the head's shadow. */
+	const double halfW = 0.060 * sc * s_.widthScale * s_.jawWidth * s_.neckWidth, halfD = 0.040 * sc;
+	const std::array<float, 3> shadow = mixRgb(s_.skinRgb, {0.10f, 0.05f, 0.04f}, 0.6);
 	for (int r = 0; r <= rings; ++r) {
 		double y = (-0.045 - 0.130 * r / rings) * sc;
-		double flare = 1.0 + 0.30 * smoothstep(-0.14 * sc, -0.175 * sc, y);
+		double flare = 1.0 + 0.45 * smoothstep(-0.14 * sc, -0.175 * sc, y);
+		double dark = 0.75 * (1 - smoothstep(-0.105 * sc, -0.150 * sc, y));
 		for (int k = 0; k < seg; ++k) {
 			double a = 2 * kPi * k / seg;
-			add({0.051 * sc * s_.jawWidth * flare * std::sin(a), y, -0.020 * sc + 0.047 * sc * std::cos(a)},
-			    mixRgb(s_.skinRgb, {0.4f, 0.25f, 0.2f}, 0.25 * r / rings), Material::Skin);
+			add({halfW * flare * std::sin(a), y, -0.022 * sc + halfD * (1 + 0.15 * (flare - 1)) * std::cos(a)},
+			    mixRgb(s_.skinRgb, shadow, dark), Material::Skin);
 		}
 	}
 	for (int r = 0; r < rings; ++r)
@@ -604,6 +648,38 @@ void HeadBuilder::buildNeck()
 			tri(a, a + seg, b, Material::Skin);
 			tri(b, a + seg, b + seg, Material::Skin);
 		}
+}
+
+/* A resting smile: the mouth corners a little up (a straight mouth read as glum). The teeth stay. */
+void HeadBuilder::liftMouthCorners()
+{
+	const double lift = s_.mouthCornerLiftM * s_.headScale;
+	if (lift == 0)
+		return;
+	for (size_t v = 0; v < pos_.size(); ++v) {
+		if (vmat_[v] == Material::Teeth)
+			continue;
+		V3 &p = pos_[v];
+		p[1] += lift * gauss(std::fabs(p[0]), p[1], mouthHalfW_, mouthY_, 0.009, 0.008);
+	}
+}
+
+/* A shorter lower face (the stylised head): compress heights below the eyes, smoothly. */
+void HeadBuilder::compressLowerFace()
+{
+	if (s_.lowerFaceScale == 1.0f)
+		return;
+	const double y0 = -0.018 * s_.headScale, blend = 0.015 * s_.headScale, k = s_.lowerFaceScale;
+	for (V3 &p : pos_) {
+		if (p[1] >= y0)
+			continue;
+		/* y' = y0 - the integral from y down to y0 of the local scale (1 at y0, k past the blend). */
+		constexpr int kSteps = 32;
+		double acc = 0, h = (y0 - p[1]) / kSteps;
+		for (int i = 0; i < kSteps; ++i)
+			acc += h * (1 - (1 - k) * smoothstep(y0, y0 - blend, y0 - (i + 0.5) * h));
+		p[1] = y0 - acc;
+	}
 }
 
 uint32_t HeadBuilder::nearestSkin(double x, double y) const
@@ -738,8 +814,10 @@ ProceduralHead HeadBuilder::build()
 	buildEye(1);
 	buildTeeth(true);
 	buildTeeth(false);
-	buildNeck();
+	liftMouthCorners();
 	pickLandmarks();
+	compressLowerFace();
+	buildNeck(); /* after compressLowerFace(): the neck keeps its length and leaves the frame */
 
 	/* Skin triangles take their material from their vertices (lips, brows, hair, lashes). */
 	for (size_t t = 0; t < head_.mesh.triangles.size(); ++t) {
@@ -770,16 +848,23 @@ HeadStyle stylisedHeadStyle()
 {
 	HeadStyle s;
 	s.name = "pip";
-	s.rows = 100;
+	s.rows = 106;
 	s.columns = 112;
-	s.widthScale = 1.08f;
-	s.jawWidth = 0.86f;
+	s.widthScale = 1.10f;
+	s.jawWidth = 0.95f;
 	s.eyeScale = 1.35f;
 	s.eyeSpacing = 1.08f;
 	s.noseScale = 0.55f;
 	s.lipScale = 0.85f;
-	s.hairVolumeM = 0.012f;
+	s.hairVolumeM = 0.013f;
 	s.hairlineY = 0.055f;
+	s.hairBottomY = -0.060f;
+	s.browThickness = 1.4f;
+	s.lowerFaceScale = 0.85f;
+	s.irisScale = 1.25f;
+	s.neckWidth = 0.60f;
+	s.fringeDropM = 0.0f;
+	s.mouthCornerLiftM = 0.0022f;
 	s.skinRgb = {0.75f, 0.52f, 0.40f};
 	s.cheekRgb = {0.85f, 0.36f, 0.32f};
 	s.lipRgb = {0.62f, 0.16f, 0.20f};

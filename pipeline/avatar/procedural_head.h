@@ -16,21 +16,29 @@ namespace facekiosk::pipeline {
  */
 struct HeadStyle {
 	std::string name = "ada";
-	int rows = 108;    /* latitude rings of the skin (denser over the face) */
+	int rows = 114;    /* latitude rings of the skin (denser over the face and the hairline) */
 	int columns = 116; /* vertices per ring (denser over the face) */
 	float headScale = 1.0f;
 	float widthScale = 1.0f;  /* x */
-	float jawWidth = 1.0f;    /* lower-face width factor */
+	float jawWidth = 0.93f;   /* lower-face width factor */
 	float eyeScale = 1.0f;    /* eye opening and eyeball size */
 	float eyeSpacing = 1.0f;
 	float noseScale = 1.0f;
 	float lipScale = 1.0f;
-	float hairVolumeM = 0.0045f;
-	float hairlineY = 0.068f;  /* front hairline height above eye level */
+	float hairVolumeM = 0.010f; /* hair thickness over the crown */
+	float hairlineY = 0.068f;   /* front hairline height above eye level */
+	float hairBottomY = -0.072f; /* the bob's lower edge at the sides and back (hides the ears) */
+	float hairFlare = 0.6f;      /* extra thickness towards the bob's edge, times hairVolumeM */
+	float fringeDropM = 0.011f;  /* a side-swept fringe lowers the hairline over the left forehead */
+	float browThickness = 1.5f;
+	float lowerFaceScale = 1.0f; /* height of the face below the eyes */
+	float irisScale = 1.0f;      /* iris and pupil angular size */
+	float neckWidth = 0.62f;     /* neck width over the jaw width */
+	float mouthCornerLiftM = 0.0008f; /* a resting smile */
 	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
 	std::array<float, 3> cheekRgb{0.66f, 0.33f, 0.27f};
 	std::array<float, 3> lipRgb{0.52f, 0.19f, 0.17f};
-	std::array<float, 3> hairRgb{0.032f, 0.018f, 0.011f};
+	std::array<float, 3> hairRgb{0.075f, 0.038f, 0.018f};
 	std::array<float, 3> browRgb{0.035f, 0.02f, 0.012f};
 	std::array<float, 3> irisRgb{0.13f, 0.22f, 0.09f};
 };

@@ -40,7 +40,7 @@ inline constexpr std::array<MaterialLook, static_cast<std::size_t>(Material::Cou
 	{{0.16f, 0.28f, 0.12f}, 0.60f, 90.0f}, /* Iris */
 	{{0.01f, 0.01f, 0.01f}, 0.80f, 120.0f}, /* Pupil */
 	{{0.08f, 0.05f, 0.03f}, 0.02f, 8.0f},  /* Brow */
-	{{0.10f, 0.06f, 0.04f}, 0.10f, 16.0f}, /* Hair */
+	{{0.10f, 0.06f, 0.04f}, 0.07f, 30.0f}, /* Hair: a broad white highlight greyed the brown */
 	{{0.60f, 0.22f, 0.22f}, 0.30f, 30.0f}, /* Tongue */
 	{{0.03f, 0.02f, 0.02f}, 0.02f, 8.0f},  /* Eyelash */
 }};

@@ -99,7 +99,7 @@ out vec3 vColor; /* GLOSSY: linear, lit without the highlight; otherwise lit and
  * vertex (the avatars' triangles cover a few pixels each, so this looks the same as per pixel at a
  * fraction of the cost).
  */
-const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
+const vec3 kKey = normalize(vec3(-0.55, 0.55, 0.63));
 const vec3 kFill = normalize(vec3(0.7, 0.05, 0.55));
 const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
 
@@ -130,7 +130,7 @@ void main()
 	float fill = max(dot(n, kFill), 0.0);
 	float facing = 1.0 - max(dot(n, v), 0.0);
 	float rim = facing * facing * facing * 0.25;
-	float diffuse = 0.22 + 0.78 * key + 0.30 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
+	float diffuse = 0.20 + 0.80 * key + 0.22 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
 #ifdef GLOSSY
 	vPosCam = p.xyz;
 	vNormalCam = normalCam;
@@ -154,7 +154,7 @@ in vec3 vPosCam;
 in vec3 vNormalCam;
 flat in vec2 vGloss;
 uniform float uLightIntensity;
-const vec3 kKey = normalize(vec3(-0.45, 0.55, 0.75));
+const vec3 kKey = normalize(vec3(-0.55, 0.55, 0.63));
 #endif
 #ifdef DEPTH
 in float vDepthM;
