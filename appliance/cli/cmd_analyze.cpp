@@ -403,6 +403,8 @@ int analyze(int argc, char **argv)
 		     "ablation: eyelids as the lid opening |upper - lower| (the default: the upper lid against the bridge)");
 	app.add_flag("!--box-from-bounds", options.rigidBox,
 		     "ablation: the tracked face box follows all 68 points' bounds (the default: the rigid landmarks)");
+	app.add_option("--box-pose-weight", options.boxPoseWeight,
+		       "with depth, how far the tracked face box is pulled to the head pose's box (0: the landmarks' box, before session 4)");
 	app.add_flag("!--brow-height", options.definitions.browDistance,
 		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
 	try {

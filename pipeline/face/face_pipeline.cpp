@@ -50,6 +50,9 @@ struct Track {
 	/* The last detection's box and its rigid landmarks: the tracked box follows them (options.rigidBox). */
 	PixelRect detectedBox;
 	std::array<Eigen::Vector2f, 13> detectedRigid{};
+	/* The detected box's centre at the face's depth, in the ICP reference's frame (options.boxPoseWeight). */
+	Eigen::Vector3f detectedCentreRef{0, 0, 0};
+	float detectedDepthM = 0.0f; /* 0: no pose at the detection, the box follows the landmarks */
 	int sinceDetect = 0;
 	LandmarkPoints points{};
 	Landmarks lm;
@@ -405,12 +408,24 @@ void FacePipeline::Impl::rememberDetection(Track &t, const PixelRect &box) noexc
 	t.detectedBox = box;
 	for (size_t k = 0; k < kRigidLandmarks.size(); ++k)
 		t.detectedRigid[k] = t.points[size_t(kRigidLandmarks[k])];
+	t.detectedDepthM = 0.0f;
+	if (options.boxPoseWeight > 0.0f && ctx.depth && t.poseValid && t.region >= 0) {
+		const ColorIntrinsics &K = options.intrinsics;
+		const float z = ctx.regions[size_t(t.region)].depthMm * 0.001f;
+		const Eigen::Vector3f cam((0.5f * float(box.x0 + box.x1) - K.cx) * z / K.fx,
+					  -(0.5f * float(box.y0 + box.y1) - K.cy) * z / K.fy, z);
+		t.detectedCentreRef = t.rawPose.rotation.transpose() * (cam - t.rawPose.translationM);
+		t.detectedDepthM = z;
+	}
 	t.faceBox = box;
 	t.sinceDetect = 0;
 }
 
 PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
 {
+	const PixelRect &b = t.detectedBox;
+	Eigen::Vector2f centre;
+	float scale = 1.0f;
 	if (!options.rigidBox) {
 		/* The box follows the last landmarks' bounds with the offsets measured at the last detection. */
 		const PixelRect lb = landmarkBounds(t.points);
@@ -433,9 +448,18 @@ PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
 		s0 += (t.detectedRigid[k] - c0).norm();
 		s1 += (t.points[size_t(kRigidLandmarks[k])] - c1).norm();
 	}
-	const float scale = s0 > 1e-3f ? s1 / s0 : 1.0f;
-	const PixelRect &b = t.detectedBox;
-	const Eigen::Vector2f centre = c1 + scale * (Eigen::Vector2f(0.5f * float(b.x0 + b.x1), 0.5f * float(b.y0 + b.y1)) - c0);
+	scale = s0 > 1e-3f ? s1 / s0 : 1.0f;
+	centre = c1 + scale * (Eigen::Vector2f(0.5f * float(b.x0 + b.x1), 0.5f * float(b.y0 + b.y1)) - c0);
+	const float k = std::clamp(options.boxPoseWeight, 0.0f, 1.0f);
+	if (k > 0.0f && ctx.depth && t.poseValid && t.detectedDepthM > 0.0f) {
+		/* The detection's centre carried by the head pose: the fitted landmarks play no part in it. */
+		const ColorIntrinsics &K = options.intrinsics;
+		const Eigen::Vector3f c = t.rawPose.rotation * t.detectedCentreRef + t.rawPose.translationM;
+		if (c.z() > 0.1f) {
+			centre += k * (Eigen::Vector2f(K.fx * c.x() / c.z() + K.cx, -K.fy * c.y() / c.z() + K.cy) - centre);
+			scale += k * (t.detectedDepthM / c.z() - scale);
+		}
+	}
 	const float hw = 0.5f * scale * float(b.width()), hh = 0.5f * scale * float(b.height());
 	return {int(std::lround(centre.x() - hw)), int(std::lround(centre.y() - hh)), int(std::lround(centre.x() + hw)),
 		int(std::lround(centre.y() + hh))};

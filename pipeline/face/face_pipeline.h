@@ -62,6 +62,12 @@ struct FacePipelineOptions {
 	/* Landmark tracking: the next frame's face box is the last detection's, moved and scaled with the rigid
 	 * landmarks (true), or the last landmarks' bounds with the detection's offsets (false). */
 	bool rigidBox = true;
+	/* With depth, how far the tracked box is pulled towards the last detection's box moved and scaled by
+	 * the head pose since then, in which the fitted landmarks play no part (0: rigidBox's box alone; 1: the
+	 * pose's box alone). At 25 deg of yaw the landmarks' box feeds each fit into the next one and the fit
+	 * stays in another state after the first jaw opening; the pose's box removes that but costs eyeBlink_R
+	 * up to 0.11 of r, so it is off by default (docs/ACCURACY.md, session 4). */
+	float boxPoseWeight = 0.0f;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

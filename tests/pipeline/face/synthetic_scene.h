@@ -71,6 +71,8 @@ public:
 	TruthDetector(const ColorIntrinsics &K, const std::vector<SceneHead> *heads) : K_(K), heads_(heads) {}
 	std::string_view name() const override { return "truth"; }
 	float mouthOpenM = 0.0f;
+	Eigen::Vector2f biasPx{0.0f, 0.0f}; /* added to every fitted landmark: a fit that drifted off the face */
+	pipeline::PixelRect lastFitBox{};   /* the box of the last fit() call */
 
 	int detectFaces(const pipeline::GrayView &, const pipeline::PixelRect &roi, float,
 			std::span<pipeline::PixelRect> out) noexcept override
@@ -89,12 +91,15 @@ public:
 
 	bool fit(const pipeline::GrayView &, const pipeline::PixelRect &face, pipeline::LandmarkPoints *points) noexcept override
 	{
+		lastFitBox = face;
 		const int cx = (face.x0 + face.x1) / 2, cy = (face.y0 + face.y1) / 2;
 		for (const SceneHead &s : *heads_) {
 			const pipeline::PixelRect b = box(s);
 			if (!s.visible || std::abs((b.x0 + b.x1) / 2 - cx) > b.width() / 2 || std::abs((b.y0 + b.y1) / 2 - cy) > b.height() / 2)
 				continue;
 			points3d(s, points);
+			for (auto &q : *points)
+				q += biasPx;
 			return true;
 		}
 		return false;

@@ -160,6 +160,36 @@ TEST(FacePipeline, PoseFollowsAHeadTurn)
 	EXPECT_NEAR(end.translationM.z(), 0.9f, 0.03f); /* the generic head only roughly fits the ellipsoid */
 }
 
+/* boxPoseWeight 1: the tracked box moves with the head pose, not with a fit that drifted; 0: with the fit. */
+TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
+{
+	for (const float weight : {0.0f, 1.0f}) {
+		FacePipelineOptions options;
+		options.boxPoseWeight = weight;
+		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.8f})}}, options);
+		ASSERT_TRUE(s.pipeline_);
+		for (int i = 0; i < 5; ++i)
+			s.step();
+		auto centreX = [&]() { return 0.5f * float(s.detector_->lastFitBox.x0 + s.detector_->lastFitBox.x1); };
+		const float x0 = centreX();
+		s.detector_->biasPx = {8.0f, 0.0f};
+		for (int i = 0; i < 5; ++i)
+			s.step();
+		const float x1 = centreX();
+		EXPECT_NEAR(x1 - x0, weight > 0.0f ? 0.0f : 8.0f, 1.5f) << "weight " << weight;
+		s.detector_->biasPx = {0.0f, 0.0f};
+		for (int i = 1; i <= 20; ++i) { /* 3 cm to the image's right over 20 frames */
+			s.heads_[0].pose.translationM.x() = 0.0015f * float(i);
+			s.step();
+		}
+		for (int i = 0; i < 5; ++i)
+			s.step();
+		const float expectedPx = ColorIntrinsics{}.fx * 0.03f / 0.8f;
+		EXPECT_NEAR(centreX() - x0, expectedPx, 4.0f) << "weight " << weight;
+		EXPECT_EQ(s.step().personCount, 1);
+	}
+}
+
 TEST(FacePipeline, JawOpenFromLandmarks)
 {
 	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}});
