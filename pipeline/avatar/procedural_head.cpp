@@ -593,7 +593,7 @@ void HeadBuilder::buildTeeth(bool upper)
 	const double yTop = upper ? ym + 0.010 : ym - 0.0016;
 	const double yBottom = upper ? ym - 0.0010 : ym - 0.0095;
 	const double thick = 0.004;
-	const int n = 56;
+	const int n = 44; /* 56 before 2026-12-12 evening: the triangles went to the hairline rings */
 	const double span = 1.05;
 	uint32_t first = static_cast<uint32_t>(pos_.size());
 	for (int i = 0; i <= n; ++i) {
@@ -626,7 +626,7 @@ void HeadBuilder::buildTeeth(bool upper)
 void HeadBuilder::buildNeck()
 {
 	const double sc = s_.headScale;
-	const int seg = 48, rings = 7; /* straight but for the flare at the bottom */
+	const int seg = 36, rings = 7; /* straight but for the flare at the bottom */
 	uint32_t first = static_cast<uint32_t>(pos_.size());
 	/* Narrower than the jaw (a neck as wide as the jaw read as a mannequin), set back under the
 	 * skull, darker just under the jaw where it would lie in the head's shadow. */
@@ -849,7 +849,7 @@ HeadStyle stylisedHeadStyle()
 	HeadStyle s;
 	s.name = "pip";
 	s.rows = 106;
-	s.columns = 112;
+	s.columns = 106;
 	s.widthScale = 1.10f;
 	s.jawWidth = 0.95f;
 	s.eyeScale = 1.35f;

@@ -7,5 +7,8 @@ if(FACEKIOSK_WITH_OSMESA)
 	facekiosk_add_test(avatar-render SOURCES avatar_render_test.cpp
 		LIBS facekiosk_pipeline facekiosk_alloc_counter dlib::dlib LABELS render)
 	facekiosk_add_benchmark(facekiosk-bench-avatar SOURCES avatar_bench.cpp LIBS facekiosk_pipeline)
+	find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc)
+	facekiosk_add_test(avatar-golden SOURCES golden_test.cpp
+		LIBS facekiosk_pipeline opencv_core opencv_imgcodecs opencv_imgproc LABELS render)
 endif()
 facekiosk_add_test(avatar-cli SOURCES cli_test.cpp LABELS unit)
