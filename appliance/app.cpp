@@ -30,6 +30,27 @@ namespace {
 
 constexpr int64_t kMs = 1000000;
 constexpr int64_t kTickNs = 10 * kMs; /* button polling, retries, watchdog checks */
+/*
+ * Each start-up phase may take this long before systemd gives up (EXTEND_TIMEOUT_USEC): loading dlib's
+ * model and building or drawing GL avatars take about a second here, but tens of seconds on a slow
+ * or emulated CPU. The unit's TimeoutStartSec= covers the rest.
+ */
+constexpr uint64_t kStartPhaseTimeoutUsec = 60ull * 1000 * 1000;
+
+/* The render thread's start-up, reported by the main thread (the notifier is the main thread's). */
+enum StartPhase : int { kPhaseDisplay = 1, kPhaseAvatars, kPhaseFirstDraw };
+const char *startPhaseStatus(int phase)
+{
+	switch (phase) {
+	case kPhaseDisplay:
+		return "starting: opening the display";
+	case kPhaseAvatars:
+		return "starting: loading the avatars";
+	case kPhaseFirstDraw:
+		return "starting: drawing each avatar once";
+	}
+	return "starting";
+}
 constexpr int kSensorWidth = 640, kSensorHeight = 480;
 
 LedState ledFor(AppState s)
@@ -126,6 +147,7 @@ std::unique_ptr<App> App::create(const Config &config, Components components)
 	for (SensorFrame &f : app->frames_.slots())
 		f.allocate(kSensorWidth, kSensorHeight);
 	app->records_.resize(kRecordCapacity);
+	app->notifier_.startPhase("starting: loading the face model", kStartPhaseTimeoutUsec);
 	if (app->c_.expression->configure(kSensorWidth, kSensorHeight) < 0)
 		return nullptr;
 	for (int i = 0; i < app->c_.avatar->avatarCount(); ++i) {
@@ -218,8 +240,13 @@ int App::run()
 	running_.store(true);
 	pipelineThread_ = std::thread([this] { pipelineThread(); });
 	renderThread_ = std::thread([this] { renderThread(); });
-	while (!renderReady_.load() && renderStatus_.load() == 0)
+	for (int phase = 0; !renderReady_.load() && renderStatus_.load() == 0;) {
+		if (int p = renderPhase_.load(); p != phase) {
+			phase = p;
+			notifier_.startPhase(startPhaseStatus(phase), kStartPhaseTimeoutUsec);
+		}
 		std::this_thread::sleep_for(std::chrono::milliseconds(1));
+	}
 	if (renderStatus_.load() < 0) {
 		stopThreads();
 		return 1;
@@ -501,6 +528,27 @@ void App::pipelineThread()
 	}
 }
 
+/*
+ * llvmpipe compiles a shader variant at its first draw, which takes ~0.1 s here and tens of seconds in an
+ * emulated guest. Drawn here, before READY=1, it stalls neither the first visitor's frame nor the
+ * watchdog (whose pings need presented frames), nor the first press of the next-avatar button.
+ */
+void App::drawEachAvatarOnce(std::span<uint8_t> rgba)
+{
+	const int64_t t0 = nowNs();
+	const Track neutral{};
+	for (int i = 0; i < c_.avatar->avatarCount(); ++i) {
+		int ret = c_.avatar->selectAvatar(i);
+		if (ret == 0)
+			ret = c_.avatar->render(neutral, rgba);
+		/* As in the frame loop, a failed draw is not fatal: the kiosk keeps showing what it can. */
+		if (ret < 0)
+			log().warn("Failed to draw avatar '{}' at start-up: {}", c_.avatar->avatarName(i),
+				   std::strerror(-ret));
+	}
+	log().info("Drew each of the {} avatars once in {} ms", c_.avatar->avatarCount(), (nowNs() - t0) / kMs);
+}
+
 void App::renderThread()
 {
 	setThreadRealtime(threadPriority(config_, ThreadRole::Render), "render");
@@ -511,9 +559,16 @@ void App::renderThread()
 		names.emplace_back(c_.avatar->avatarName(i));
 	ScreenPainter painter;
 	painter.configure(w, h, names);
+	renderPhase_.store(kPhaseDisplay);
 	int ret = c_.display->configure(w, h);
-	if (ret == 0)
+	if (ret == 0) {
+		renderPhase_.store(kPhaseAvatars);
 		ret = c_.avatar->configure(w, h);
+	}
+	if (ret == 0) {
+		renderPhase_.store(kPhaseFirstDraw);
+		drawEachAvatarOnce(rgba);
+	}
 	if (ret == 0)
 		ret = c_.avatar->selectAvatar(selectedAvatar_.load());
 	if (ret < 0) {

@@ -109,6 +109,7 @@ private:
 	void writeFrameLog() const;
 	void pipelineThread();
 	void renderThread();
+	void drawEachAvatarOnce(std::span<uint8_t> rgba);
 	void stopThreads();
 
 	Config config_;
@@ -125,6 +126,7 @@ private:
 	std::atomic<bool> running_{false};
 	std::atomic<int> renderStatus_{0};
 	std::atomic<bool> renderReady_{false};
+	std::atomic<int> renderPhase_{0}; /* StartPhase reached by the render thread's start-up */
 
 	/* main -> other threads */
 	std::atomic<int> cameraState_{static_cast<int>(CameraState::Starting)};

@@ -30,7 +30,7 @@ struct Config {
 	} pipeline;
 	struct Avatar {
 		std::string directory = "/usr/share/facekiosk/avatars";
-		std::vector<std::string> names = {"builtin"};
+		std::vector<std::string> names = {"ada", "pip", "builtin"}; /* the 3D avatars first */
 		std::string initial;             /* shown at start; empty: the first of names */
 	} avatar;
 	struct Display {

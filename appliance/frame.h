@@ -58,6 +58,18 @@ struct Track {
 	bool learning = false;                  /* expression ranges still being learnt */
 };
 
+/*
+ * The turn the avatar shows, in radians: the track's yaw, pitch and roll, each clamped to what a visitor
+ * in front of a kiosk does (yaw +-45, pitch and roll +-30 degrees). The face pipeline is measured to
+ * +-25 deg yaw and +-15 deg pitch; a pose beyond the limits is far more likely a tracking error (a
+ * non-face, a poor ICP fit) than a visitor, and an avatar holding a strong turn reads better than one
+ * looking at the ceiling.
+ */
+inline constexpr float kAvatarMaxYawRad = 0.7853982f;   /* 45 deg */
+inline constexpr float kAvatarMaxPitchRad = 0.5235988f; /* 30 deg */
+inline constexpr float kAvatarMaxRollRad = 0.5235988f;  /* 30 deg */
+std::array<float, 3> avatarRotationRad(const Track &track);
+
 /** \brief The pipeline's result for one sensor frame: a mailbox slot, fixed size, no allocation. */
 struct PipelineResult {
 	uint64_t sequence = 0;

@@ -54,6 +54,14 @@ void ServiceNotifier::status(const std::string &status)
 	send("STATUS=" + status);
 }
 
+void ServiceNotifier::startPhase(const std::string &status, uint64_t phaseTimeoutUsec)
+{
+	if (readySent_)
+		return;
+	lastStatus_ = status;
+	send("EXTEND_TIMEOUT_USEC=" + std::to_string(phaseTimeoutUsec) + "\nSTATUS=" + status);
+}
+
 void ServiceNotifier::stopping(const std::string &status)
 {
 	send("STOPPING=1\nSTATUS=" + status);

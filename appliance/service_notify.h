@@ -29,6 +29,12 @@ public:
 	void watchdog();
 	void status(const std::string &status);
 	void stopping(const std::string &status);
+	/**
+	 * \brief A start-up phase began: STATUS= and EXTEND_TIMEOUT_USEC=, so that systemd's start timeout
+	 * counts from the start of each phase. A slow machine that makes progress is not killed; a phase that
+	 * hangs still is, after `phaseTimeoutUsec`. No-op once READY=1 was sent.
+	 */
+	void startPhase(const std::string &status, uint64_t phaseTimeoutUsec);
 
 	bool readySent() const { return readySent_; }
 

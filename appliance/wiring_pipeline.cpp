@@ -139,8 +139,10 @@ public:
 		if (!r)
 			return builtin_.render(track, rgba);
 		r->setWeights(track.weights);
-		/* Rotation only: the avatar stays framed in the middle of the screen whatever the distance. */
-		r->setHeadPose(track.headRotationRad[0], track.headRotationRad[1], track.headRotationRad[2], {0, 0, 0});
+		/* Rotation only, clamped: the avatar stays framed in the middle of the screen whatever the
+		 * distance, and a wild pose does not turn it away from the visitors. */
+		const std::array<float, 3> turn = avatarRotationRad(track);
+		r->setHeadPose(turn[0], turn[1], turn[2], {0, 0, 0});
 		return r->render(rgba);
 	}
 

@@ -12,24 +12,43 @@ mkdir -p "$O"
 DEB=$(ls $H/facekiosk_*.deb | head -1)
 SERVER=$H/facekiosk-usbip-kinect
 STATS=$T/usbip.stats
-WATCHDOG_WAIT_S=60
+# The restart includes a whole start-up: with GL avatars that is 40-90 s in a TCG guest on a loaded host.
+WATCHDOG_WAIT_S=150
 
 uptime_s() { cut -d' ' -f1 /proc/uptime; }
 result() { echo "FKVM-RESULT $1 $2 $3"; }
 timing() { echo "FKVM-TIME $1 $(uptime_s)"; }
 note() { echo "--- [$(uptime_s)] $*"; }
 stat_of() { sed -n "s/^$1=//p" "$STATS" 2>/dev/null | head -1; }
-# wait_for SECONDS COMMAND...: poll every 0.5 s until COMMAND succeeds
+# wait_for SECONDS COMMAND...: poll every 0.5 s until COMMAND succeeds, for SECONDS of uptime
+# (not a count of polls: a slow COMMAND must not stretch the wait)
 wait_for() {
-	_n=$(($1 * 2)); shift
-	while [ $_n -gt 0 ]; do
+	_end=$(($(cut -d. -f1 /proc/uptime) + $1)); shift
+	while [ "$(cut -d. -f1 /proc/uptime)" -lt $_end ]; do
 		"$@" >/dev/null 2>&1 && return 0
-		sleep 0.5; _n=$((_n - 1))
+		sleep 0.5
 	done
 	return 1
 }
-prop() { systemctl show -p "$2" --value "$1"; }
+# Bounded: a hung service must fail its check, not stall the harness (and so the boot) for good.
+prop() { timeout 20 systemctl show -p "$2" --value "$1"; }
 have_daemon() { [ -x /usr/sbin/facekioskd ]; }
+# hung_report PID: where each thread of PID is (state, kernel wait channel and stack), and the
+# kernel's list of blocked tasks, to the console and to out/hung-<PID>.txt.
+hung_report() {
+	{
+		echo "core_pattern $(cat /proc/sys/kernel/core_pattern); $(grep -i core /proc/$1/limits)"
+		for t in /proc/$1/task/*; do
+			echo "thread $(basename $t) $(cat $t/comm) state $(awk '{print $3}' $t/stat) wchan $(cat $t/wchan)"
+			sed 's/^/    /' $t/stack 2>/dev/null
+		done
+		grep -E 'VmRSS|VmSize|Threads' /proc/$1/status
+		free -m
+	} > $O/hung-$1.txt 2>&1
+	sed "s/^/FKVM-HUNG /" $O/hung-$1.txt
+	echo w > /proc/sysrq-trigger 2>/dev/null
+	dmesg | tail -80 | sed "s/^/FKVM-HUNG dmesg /"
+}
 
 timing harness-start
 echo "FKVM-INFO kernel $(uname -r) multi-user-us $(prop multi-user.target ActiveEnterTimestampMonotonic)"
@@ -224,9 +243,16 @@ if ! have_daemon; then
 elif [ "$attached" != yes ]; then
 	for c in stream buttons watchdog replug; do result $c SKIP "no emulated Kinect attached"; done
 else
+	# FACEKIOSK_VM_AVATARS on the host (prepare.sh writes it to the share): the avatars to run the
+	# service checks with, instead of the package's default configuration.
+	if [ -s $H/avatar-names ]; then
+		names=$(cat $H/avatar-names)
+		sed -i "s/^names = .*/names = $names/" /etc/facekiosk/facekiosk.toml
+		note "avatar.names = $names (FACEKIOSK_VM_AVATARS)"
+	fi
 	# It was started at install, before the camera was attached: restart for a clean baseline.
 	systemctl restart facekiosk.service
-	if ! wait_for 60 sh -c '[ "$(systemctl show -p ActiveState --value facekiosk.service)" = active ]'; then
+	if ! wait_for $WATCHDOG_WAIT_S sh -c '[ "$(systemctl show -p ActiveState --value facekiosk.service)" = active ]'; then
 		result stream FAIL "facekiosk.service is $(prop facekiosk.service ActiveState)/$(prop facekiosk.service SubState)"
 	else
 		timing service-active
@@ -275,6 +301,9 @@ if [ "$service_up" = yes ]; then
 		result watchdog PASS "NRestarts $r0 -> $(prop facekiosk.service NRestarts), MainPID $pid0 -> $(prop facekiosk.service MainPID); $(journalctl -b -u facekiosk.service -o cat | grep -m1 -i 'watchdog timeout')"
 	else
 		result watchdog FAIL "NRestarts $r0 -> $(prop facekiosk.service NRestarts), state $(prop facekiosk.service ActiveState)"
+		hung_report "$pid0"
+		pid1=$(prop facekiosk.service MainPID)
+		[ -n "$pid1" ] && [ "$pid1" != 0 ] && [ "$pid1" != "$pid0" ] && hung_report "$pid1"
 	fi
 
 	note "unplug and replug: usbip detach, attach again"

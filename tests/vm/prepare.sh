@@ -51,5 +51,9 @@ cp "$deb" "$share/"
 cp "$here/guest-run.sh" "$share/guest-run.sh"
 cp "$server" "$share/facekiosk-usbip-kinect"
 cp "$ko" "$share/gpio-sim.ko"
+# FACEKIOSK_VM_AVATARS="ada,pip,builtin": run the service checks with these avatar.names.
+if [ -n "${FACEKIOSK_VM_AVATARS:-}" ]; then
+	echo "[\"${FACEKIOSK_VM_AVATARS//,/\", \"}\"]" > "$share/avatar-names"
+fi
 printf 'image=%s\nkver=%s\ndeb=%s\n' "$image" "$kver" "$deb" > "$work/prepare.env"
 cat "$work/timings.txt"

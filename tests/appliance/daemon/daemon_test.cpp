@@ -112,8 +112,11 @@ TEST(Daemon, RunsUnderNotifySocketAndStopsOnSigterm)
 	std::string fifo = (dir / "buttons.fifo").string();
 	std::string video = (dir / "out.avi").string();
 	std::string prom = (dir / "facekiosk.prom").string();
+	/* The default avatars (ada, pip, builtin) from the packages the build made, as installed. */
+	const std::string avatars = (facekiosk::test::buildDir() / "share/facekiosk/avatars").string();
 	write(dir / "k.toml", "[camera]\nsource = \"synthetic\"\n[buttons]\nbackend = \"fake\"\nfake_path = \"" + fifo +
-				      "\"\n[metrics]\ninterval_s = 1\ntextfile = \"" + prom + "\"\n");
+				      "\"\n[metrics]\ninterval_s = 1\ntextfile = \"" + prom + "\"\n[avatar]\ndirectory = \"" +
+				      avatars + "\"\n");
 	pid_t pid = fork();
 	ASSERT_GE(pid, 0);
 	if (pid == 0) {
@@ -126,10 +129,18 @@ TEST(Daemon, RunsUnderNotifySocketAndStopsOnSigterm)
 		      ("file:" + video).c_str(), static_cast<char *>(nullptr));
 		_exit(127);
 	}
-	/* Wait for READY=1, then press "next avatar" through the FIFO. */
-	for (int i = 0; i < 100 && notify.times("READY=1").empty(); ++i)
+	/* Wait for READY=1 (start-up draws the GL avatars once: seconds on a loaded machine), then press
+	 * "next avatar" through the FIFO. */
+	for (int i = 0; i < 600 && notify.times("READY=1").empty(); ++i)
 		std::this_thread::sleep_for(50ms);
 	ASSERT_EQ(notify.times("READY=1").size(), 1u);
+	/* Start-up in phases, each extending systemd's start timeout, all before READY=1 (docs/threading.md). */
+	const int64_t readyNs = notify.times("READY=1").front();
+	const std::vector<int64_t> extended = notify.times("EXTEND_TIMEOUT_USEC=60000000");
+	ASSERT_FALSE(extended.empty());
+	EXPECT_LT(extended.back(), readyNs);
+	ASSERT_EQ(notify.times("STATUS=starting: loading the face model").size(), 1u);
+	EXPECT_LT(notify.times("STATUS=starting: loading the face model").front(), readyNs);
 	std::this_thread::sleep_for(500ms);
 	{
 		int fd = open(fifo.c_str(), O_WRONLY | O_NONBLOCK);

@@ -1,4 +1,6 @@
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +10,7 @@
 #include <vector>
 
 #include "appliance/display.h"
+#include "appliance/frame.h"
 #include "appliance/mailbox.h"
 #include "appliance/metrics.h"
 #include "appliance/scanout.h"
@@ -140,6 +143,19 @@ TEST(Tilt, KeepsHeadCentred)
 	EXPECT_EQ(*clamped, 15);
 	EXPECT_FALSE(tiltCorrection(15, 0.6, 1.0, 15)) << "already at the limit";
 	EXPECT_FALSE(tiltCorrection(0, 0.3, 0.0, 15)) << "no depth";
+}
+
+TEST(AvatarTurn, ClampsWildPosesAndPassesTheRest)
+{
+	Track t;
+	t.headRotationRad = {0.3f, -0.2f, 0.1f};
+	EXPECT_EQ(avatarRotationRad(t), t.headRotationRad) << "a visitor's ordinary turn is shown as it is";
+	t.headRotationRad = {2.0f, -1.5f, 3.0f};
+	const std::array<float, 3> clamped{kAvatarMaxYawRad, -kAvatarMaxPitchRad, kAvatarMaxRollRad};
+	EXPECT_EQ(avatarRotationRad(t), clamped);
+	t.headRotationRad = {-2.0f, std::nanf(""), -std::numeric_limits<float>::infinity()};
+	const std::array<float, 3> guarded{-kAvatarMaxYawRad, 0.0f, 0.0f};
+	EXPECT_EQ(avatarRotationRad(t), guarded) << "a non-finite angle shows as facing the visitor";
 }
 
 TEST(Scanout, LetterboxesAndConverts)
