@@ -6,7 +6,8 @@
  *
  * Environment: FACEKIOSK_VM=0 skips the test; FACEKIOSK_VM_DEB reuses a built .deb;
  * FACEKIOSK_VM_FULL_BUILD=1 compiles the package from scratch instead of packaging this build tree;
- * FACEKIOSK_VM_CACHE moves the image cache; FACEKIOSK_VM_TIMEOUT_S bounds the boot (default 1200).
+ * FACEKIOSK_VM_CACHE moves the image cache; FACEKIOSK_VM_TIMEOUT_S bounds the boot (default 1200);
+ * FACEKIOSK_VM_AVATARS=ada,pip,builtin runs the service checks with that avatar.names (prepare.sh).
  */
 #include <algorithm>
 #include <chrono>
