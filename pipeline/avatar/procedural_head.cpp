@@ -398,7 +398,8 @@ void HeadBuilder::colourSkin()
 			const double slope = (lineAt(aphi + 0.01) - lineAt(aphi - 0.01)) / (0.02 * 0.075 * s_.headScale);
 			const double d = (y - line) / std::sqrt(1 + slope * slope);
 			/* Soft over the forehead, over a few rings (no grid steps); a crisper edge at the bob. */
-			const double side = smoothstep(0.8, 1.1, aphi), k = 1 - 0.5 * side;
+			const double fringe = sweep > 0 ? smoothstep(0.05, 0.45, aphi) * (1 - smoothstep(0.75, 1.05, aphi)) : 0.0;
+			const double side = smoothstep(0.8, 1.1, aphi), k = (1 - 0.5 * side) * (1 + 0.6 * fringe);
 			/* The colour turns before the volume rises: a skin-coloured bulge read as a bald band. */
 			double hair = smoothstep(-0.010 * k, 0.004 * k, d);
 			double volume = smoothstep(-0.002 * k, 0.018 * k, d);
