@@ -30,7 +30,7 @@ const Avatar &ada()
 void BM_Generate67(benchmark::State &state)
 {
 	HeadStyle s = humanHeadStyle();
-	s.rows = 88; /* 10 351 vertices with the eyes, teeth and neck */
+	s.rows = 88; /* 10 159 vertices with the eyes, teeth and neck (session 4; 10 351 before) */
 	s.columns = 92;
 	ProceduralHead h = makeProceduralHead(s);
 	std::array<std::array<float, 3>, 68> lm;
