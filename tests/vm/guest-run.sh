@@ -12,6 +12,7 @@ mkdir -p "$O"
 DEB=$(ls $H/facekiosk_*.deb | head -1)
 SERVER=$H/facekiosk-usbip-kinect
 STATS=$T/usbip.stats
+REC=                   # the demo recording the USB/IP Kinect serves, when the share has one
 # The restart includes a whole start-up: with GL avatars that is 40-90 s in a TCG guest on a loaded host.
 WATCHDOG_WAIT_S=150
 
@@ -197,7 +198,15 @@ if ! modprobe vhci-hcd; then
 elif [ ! -x $SERVER ]; then
 	result usbip FAIL "$SERVER missing from the share"
 else
-	$SERVER --stats $STATS > $O/usbip-server.log 2>&1 &
+	if [ -f $H/demo-recording/INDEX.txt ]; then
+		# A local copy: uncached 9p in TCG cannot feed 30 frame pairs a second.
+		cp -r $H/demo-recording $T/demo-recording
+		timing recording-copied
+		REC=$T/demo-recording
+		$SERVER --stats $STATS --recording $REC > $O/usbip-server.log 2>&1 &
+	else
+		$SERVER --stats $STATS > $O/usbip-server.log 2>&1 &
+	fi
 	SERVER_PID=$!
 	wait_for 10 usbip list -r 127.0.0.1
 	usbip list -r 127.0.0.1 > $T/list.txt 2>&1
@@ -250,6 +259,11 @@ else
 		sed -i "s/^names = .*/names = $names/" /etc/facekiosk/facekiosk.toml
 		note "avatar.names = $names (FACEKIOSK_VM_AVATARS)"
 	fi
+	# The demo recording's depth is already aligned to colour (a synthetic recording, docs/configuration.md).
+	if [ -n "$REC" ]; then
+		sed -i "s/^depth_registered = false/depth_registered = true/" /etc/facekiosk/facekiosk.toml
+		note "camera.depth_registered = true (the USB/IP Kinect serves the demo recording)"
+	fi
 	# It was started at install, before the camera was attached: restart for a clean baseline.
 	systemctl restart facekiosk.service
 	if ! wait_for $WATCHDOG_WAIT_S sh -c '[ "$(systemctl show -p ActiveState --value facekiosk.service)" = active ]'; then
@@ -270,6 +284,16 @@ else
 fi
 
 if [ "$service_up" = yes ]; then
+	note "a face: the service tracks the recording's visitor"
+	if [ -z "$REC" ]; then
+		result face SKIP "no demo recording in the share: the camera serves the emulator's test scene"
+	elif wait_for 150 sh -c '[ "$(systemctl show -p StatusText --value facekiosk.service)" = tracking ]'; then
+		timing tracking
+		result face PASS "StatusText tracking: the demo recording's visitor is tracked through usbfs"
+	else
+		result face FAIL "StatusText '$(prop facekiosk.service StatusText)' 150 s after streaming; journal: $(journalctl -b -u facekiosk.service -o cat | tail -3 | tr '\n' ' ')"
+	fi
+
 	note "buttons through gpio-sim"
 	if [ "$gpio_ok" != yes ]; then
 		result buttons SKIP "no gpio-sim chip"

@@ -6,7 +6,8 @@
 #      or a full package build when it has not (or FACEKIOSK_VM_FULL_BUILD=1)
 #   2. the guest image (build-image.sh, cached outside the checkout)
 #   3. gpio-sim.ko for the guest kernel (build-gpio-sim.sh, cached)
-#   4. WORKDIR/share, the guest's 9p share: the .deb, guest-run.sh, the USB/IP server, gpio-sim.ko
+#   4. WORKDIR/share, the guest's 9p share: the .deb, guest-run.sh, the USB/IP server, gpio-sim.ko and
+#      the demo recording (BUILD_DIR/demo-recording, rendered when absent)
 # Writes WORKDIR/prepare.env (image=..., kver=...) and the duration of each step to WORKDIR/timings.txt.
 set -euo pipefail
 
@@ -51,6 +52,16 @@ cp "$deb" "$share/"
 cp "$here/guest-run.sh" "$share/guest-run.sh"
 cp "$server" "$share/facekiosk-usbip-kinect"
 cp "$ko" "$share/gpio-sim.ko"
+# The demo's synthetic visitor (a fakenect recording of the project's own head, rendered by the build
+# tree's facekiosk synth), served by the guest's USB/IP Kinect so that the installed service has a face
+# to track. Without a build tree (FACEKIOSK_VM_DEB alone) the guest serves the emulator's test scene.
+if [ -n "$build" ] && [ -x "$build/bin/facekiosk" ]; then
+	if [ ! -f "$build/demo-recording/INDEX.txt" ]; then
+		timed demo-recording cmake --build "$build" --target demo-recording > "$work/demo-recording.log" 2>&1 ||
+			{ tail -30 "$work/demo-recording.log" >&2; exit 1; }
+	fi
+	cp -r "$build/demo-recording" "$share/demo-recording"
+fi
 # FACEKIOSK_VM_AVATARS="ada,pip,builtin": run the service checks with these avatar.names.
 if [ -n "${FACEKIOSK_VM_AVATARS:-}" ]; then
 	echo "[\"${FACEKIOSK_VM_AVATARS//,/\", \"}\"]" > "$share/avatar-names"

@@ -300,7 +300,7 @@ TEST_P(VmCheck, Passes)
 
 /* In the order guest-run.sh runs them. */
 INSTANTIATE_TEST_SUITE_P(Guest, VmCheck,
-			 testing::Values("install-purge", "unit", "gpio", "usbip", "gspca", "stream", "buttons",
+			 testing::Values("install-purge", "unit", "gpio", "usbip", "gspca", "stream", "face", "buttons",
 					 "screendump", "watchdog", "replug", "units"),
 			 [](const testing::TestParamInfo<const char *> &i) {
 				 std::string n = i.param;
