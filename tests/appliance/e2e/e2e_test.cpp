@@ -3,7 +3,7 @@
  * pipeline thread -> built-in avatar -> the file sink (an MJPG video), with the fake line source for the
  * buttons and a test NOTIFY_SOCKET. One scenario of about 60 s (FACEKIOSK_E2E_STEADY_S shortens it):
  *   steady tracking (fps, latency jitter, weights vs truth, READY=1 and regular WATCHDOG=1),
- *   buttons (next person, next avatar), nobody (attract), unplug (no-camera screen) and replug
+ *   buttons (next person, next avatar), the Kinect LED per state, nobody (attract), unplug (no-camera screen) and replug
  *   (tracking again, no restart), a stalled pipeline (watchdog pings stop, then resume), SIGTERM-free stop.
  * Figures come from the daemon's own per-frame timestamps (App::frameRecords()).
  */
@@ -86,13 +86,18 @@ TEST(ApplianceEndToEnd, Scenario)
 	const int64_t steadyStart = steady.startNs, steadyEnd = steady.endNs;
 	const int64_t personPressAt = steady.personPressNs, avatarPressAt = steady.avatarPressNs;
 
-	/* Nobody there: attract; somebody again: tracking. */
+	/* The Kinect LED shows the state (camera.led, on by default): green while tracking. */
+	EXPECT_EQ(camera->led(), LedState::Green);
+
+	/* Nobody there: attract (blinking green); somebody again: tracking. */
 	camera->setPeople(0);
 	std::this_thread::sleep_for(1500ms);
 	EXPECT_EQ(app->state(), AppState::Attract);
+	EXPECT_EQ(camera->led(), LedState::BlinkGreen);
 	camera->setPeople(1);
 	std::this_thread::sleep_for(1s);
 	EXPECT_EQ(app->state(), AppState::Tracking);
+	EXPECT_EQ(camera->led(), LedState::Green);
 
 	/* Unplug: the no-camera screen while retries run; replug: tracking, same process. */
 	const int64_t unplugAt = now();
