@@ -399,7 +399,7 @@ void HeadBuilder::colourSkin()
 			const double d = (y - line) / std::sqrt(1 + slope * slope);
 			/* Soft over the forehead, over a few rings (no grid steps); a crisper edge at the bob. */
 			const double fringe = sweep > 0 ? smoothstep(0.05, 0.45, aphi) * (1 - smoothstep(0.75, 1.05, aphi)) : 0.0;
-			const double side = smoothstep(0.8, 1.1, aphi), k = (1 - 0.5 * side) * (1 + 0.6 * fringe);
+			const double side = smoothstep(0.8, 1.1, aphi), k = (1 - 0.4 * side) * (1 + 0.6 * fringe);
 			/* The colour turns before the volume rises: a skin-coloured bulge read as a bald band. */
 			double hair = smoothstep(-0.010 * k, 0.004 * k, d);
 			double volume = smoothstep(-0.002 * k, 0.018 * k, d);
@@ -863,7 +863,7 @@ HeadStyle stylisedHeadStyle()
 	s.browThickness = 1.4f;
 	s.lowerFaceScale = 0.85f;
 	s.irisScale = 1.25f;
-	s.neckWidth = 0.60f;
+	s.neckWidth = 0.66f;
 	s.fringeDropM = 0.0f;
 	s.mouthCornerLiftM = 0.0022f;
 	s.skinRgb = {0.75f, 0.52f, 0.40f};
