@@ -389,6 +389,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
+	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,
+		     "ablation: a noise dead zone wider than the span reads a value beyond the range as 0 (before session 4)");
 	app.add_option("--noise-step-clamp", options.expression.noiseStepClamp,
 		       "a frame-to-frame step enters the noise estimate clamped at this many sigmas");
 	app.add_option("--occluded-landmarks", options.occludedLandmarks,

@@ -247,6 +247,10 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		const float d = g - r.rest;
 		const float span = d >= 0 ? r.high - r.rest : r.rest - r.low;
 		float n = span > dzUnits ? std::max(0.0f, std::fabs(d) - dzUnits) / (span - dzUnits) : 0.0f;
+		/* Jitter during an expression inflates the noise estimate: a dead zone wider than the span read a
+		 * brow far beyond its range as 0 (browInnerUp_L on expressions.json at 23 s). */
+		if (options_.beyondRangeReadsFull && std::fabs(d) >= span)
+			n = 1.0f;
 		n = std::min(n, 1.0f);
 		const float dz = options_.deadZone;
 		const float mag = std::max(0.0f, (n - dz) / (1.0f - dz));

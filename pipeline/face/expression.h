@@ -60,6 +60,9 @@ struct ExpressionOptions {
 	float noiseRate = 0.05f;           /* EMA rate of the noise estimate (frame-to-frame steps) */
 	float noiseStepClamp = 6.0f;       /* a step enters the noise estimate clamped at this many sigmas */
 	float noiseInitial = 0.02f;        /* first noise guess, as a share of the prior range */
+	/* A measurement beyond its range's end reads 1 however wide the noise dead zone has grown (false: the
+	 * behaviour before session 4, when a dead zone wider than the span read that whole side as 0). */
+	bool beyondRangeReadsFull = true;
 	int rangeUpdateInterval = 2;   /* frames between range re-estimations (the bidirectional merge is O(n^2)) */
 	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
 	std::array<MeasurementConfig, kMeasurementCount> measurements = defaultMeasurementConfigs();

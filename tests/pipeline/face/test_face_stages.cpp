@@ -315,6 +315,36 @@ TEST(Expression, HeldMeasurementsKeepTheirWeightAndAddNoSamples)
 	EXPECT_LT(e.weights()[jaw], 0.1f);
 }
 
+/* Jitter inflates the noise estimate until its dead zone is wider than the span; a measurement beyond the
+ * range's end must still read 1 (before session 4 it read 0: browInnerUp_L on expressions.json). */
+TEST(Expression, BeyondTheRangeReadsFullHoweverWideTheNoiseDeadZone)
+{
+	for (const bool beyondReadsFull : {false, true}) {
+		SCOPED_TRACE(beyondReadsFull ? "beyond reads full" : "before session 4");
+		ExpressionOptions o;
+		o.beyondRangeReadsFull = beyondReadsFull;
+		ExpressionEstimator e;
+		e.configure(o);
+		Measurements closed{}, open{}, wide{};
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.06f), &wide));
+		const size_t jaw = *blendshapeIndex("jawOpen");
+		for (int i = 0; i < 300; ++i)
+			e.update(i % 10 < 7 ? closed : open, 0.9f);
+		for (int i = 0; i < 40; ++i) /* every frame a full step: the noise estimate grows to ~0.9 span */
+			e.update(i % 2 ? closed : open, 0.9f);
+		for (int i = 0; i < 5; ++i)
+			e.update(wide, 0.9f);
+		const ExpressionEstimator::Range r = e.ranges()[size_t(Measurement::MouthOpen)];
+		ASSERT_GT(wide[size_t(Measurement::MouthOpen)], r.high); /* beyond the learned range */
+		if (beyondReadsFull)
+			EXPECT_GT(e.weights()[jaw], 0.8f);
+		else
+			EXPECT_LT(e.weights()[jaw], 0.1f);
+	}
+}
+
 /* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
  * so its frontalised measurements, are biased (distance.json at 0.5 m, docs/ACCURACY.md). */
 TEST(Expression, ZeroWeightFramesAreFollowedButTeachNothing)
