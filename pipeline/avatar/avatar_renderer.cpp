@@ -128,6 +128,8 @@ std::unique_ptr<AvatarRenderer> AvatarRenderer::create(const Avatar &avatar, int
 	cam.fxPx = cam.fyPx = 2.0f * static_cast<float>(height);
 	cam.cxPx = 0.5f * static_cast<float>(width) - 0.5f;
 	cam.cyPx = 0.5f * static_cast<float>(height) - 0.5f;
+	a->params_.keyLightDir = kPortraitKeyLightDir;
+	a->params_.lightWeights = kPortraitLightWeights;
 	a->setHeadPose(0, 0, 0, {0, 0, 0});
 	return a;
 }

@@ -42,7 +42,7 @@ public:
 	void setHeadPose(float yawRad, float pitchRad, float rollRad, const std::array<float, 3> &translationM);
 	void setMirror(bool mirror) { params_.mirror = mirror; }
 	void setBackground(const std::array<float, 3> &rgb) { params_.backgroundRgb = rgb; }
-	/** \brief Camera and lighting; the default frames the head at 0.62 m. */
+	/** \brief Camera and lighting; the default frames the head at 0.62 m, lit by the portrait lighting. */
 	RenderParams &params() { return params_; }
 
 	/** \brief Mix the current weights into positions() on the CPU (render() calls it when the weights

@@ -39,7 +39,7 @@ namespace {
 	X(glRenderbufferStorage) X(glShaderSource) X(glUniform1f) X(glUniformMatrix3fv) \
 	X(glUniformMatrix4fv) X(glUseProgram) X(glVertexAttribPointer) X(glViewport) X(glBindAttribLocation) \
 	X(glBindFragDataLocation) X(glGenTextures) X(glBindTexture) X(glTexBuffer) X(glDeleteTextures) \
-	X(glUniform1fv) X(glUniform1i) X(glVertexAttribIPointer) X(glFrontFace) X(glCullFace)
+	X(glUniform1fv) X(glUniform1i) X(glUniform3fv) X(glVertexAttribIPointer) X(glFrontFace) X(glCullFace)
 
 struct Gl {
 #define FACEKIOSK_GL_MEMBER(name) decltype(&::name) name = nullptr;
@@ -84,6 +84,8 @@ uniform samplerBuffer uMorphDeltas;
 uniform float uMorphWeights[128];
 #endif
 uniform float uLightIntensity;
+uniform vec3 uKeyLight;     /* towards the key light, camera space, unit length */
+uniform vec3 uLightWeights; /* ambient, key, fill */
 #ifdef GLOSSY
 out vec3 vPosCam;
 out vec3 vNormalCam;
@@ -99,7 +101,6 @@ out vec3 vColor; /* GLOSSY: linear, lit without the highlight; otherwise lit and
  * vertex (the avatars' triangles cover a few pixels each, so this looks the same as per pixel at a
  * fraction of the cost).
  */
-const vec3 kKey = normalize(vec3(-0.55, 0.55, 0.63));
 const vec3 kFill = normalize(vec3(0.7, 0.05, 0.55));
 const vec3 kRim = normalize(vec3(0.1, 0.6, -0.8));
 
@@ -126,18 +127,18 @@ void main()
 	vec3 v = normalize(-p.xyz);
 	if (dot(n, v) < 0.0)
 		n = -n; /* two-sided: inner surfaces (mouth interior) are lit from the viewer's side */
-	float key = max(dot(n, kKey), 0.0);
+	float key = max(dot(n, uKeyLight), 0.0);
 	float fill = max(dot(n, kFill), 0.0);
 	float facing = 1.0 - max(dot(n, v), 0.0);
 	float rim = facing * facing * facing * 0.25;
-	float diffuse = 0.20 + 0.80 * key + 0.22 * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
+	float diffuse = uLightWeights.x + uLightWeights.y * key + uLightWeights.z * fill + rim + 0.15 * max(dot(n, kRim), 0.0);
 #ifdef GLOSSY
 	vPosCam = p.xyz;
 	vNormalCam = normalCam;
 	vGloss = aSpecular;
 	vColor = uLightIntensity * aColor * diffuse;
 #else
-	float spec = aSpecular.x * pow(max(dot(n, normalize(kKey + v)), 0.0), aSpecular.y) * step(0.0, dot(n, kKey));
+	float spec = aSpecular.x * pow(max(dot(n, normalize(uKeyLight + v)), 0.0), aSpecular.y) * step(0.0, dot(n, uKeyLight));
 	vec3 c = uLightIntensity * (aColor * diffuse + vec3(spec));
 	/* c^(1/2.2) to within 3/255 as s (1.14 - 0.14 s), s = sqrt(c); per vertex, like the lighting. */
 	vec3 s = sqrt(clamp(c, 0.0, 1.0));
@@ -154,7 +155,7 @@ in vec3 vPosCam;
 in vec3 vNormalCam;
 flat in vec2 vGloss;
 uniform float uLightIntensity;
-const vec3 kKey = normalize(vec3(-0.55, 0.55, 0.63));
+uniform vec3 uKeyLight;
 #endif
 #ifdef DEPTH
 in float vDepthM;
@@ -168,7 +169,7 @@ void main()
 	vec3 v = normalize(-vPosCam);
 	if (dot(n, v) < 0.0)
 		n = -n;
-	float spec = vGloss.x * pow(max(dot(n, normalize(kKey + v)), 0.0), vGloss.y) * step(0.0, dot(n, kKey));
+	float spec = vGloss.x * pow(max(dot(n, normalize(uKeyLight + v)), 0.0), vGloss.y) * step(0.0, dot(n, uKeyLight));
 	vec3 s = sqrt(clamp(vColor + vec3(uLightIntensity * spec), 0.0, 1.0));
 	fragColor = vec4(s * (1.14 - 0.14 * s), 1.0);
 #else
@@ -188,6 +189,8 @@ struct Program {
 	GLint uNormalToCamera = -1;
 	GLint uProjection = -1;
 	GLint uLightIntensity = -1;
+	GLint uKeyLight = -1;
+	GLint uLightWeights = -1;
 	GLint uMorphWeights = -1;
 };
 
@@ -373,6 +376,8 @@ int OsmesaRenderer::link(Program &p, unsigned bits)
 	p.uNormalToCamera = gl_.glGetUniformLocation(p.id, "uNormalToCamera");
 	p.uProjection = gl_.glGetUniformLocation(p.id, "uProjection");
 	p.uLightIntensity = gl_.glGetUniformLocation(p.id, "uLightIntensity");
+	p.uKeyLight = gl_.glGetUniformLocation(p.id, "uKeyLight");
+	p.uLightWeights = gl_.glGetUniformLocation(p.id, "uLightWeights");
 	if (morph) {
 		p.uMorphWeights = gl_.glGetUniformLocation(p.id, "uMorphWeights");
 		gl_.glUseProgram(p.id);
@@ -680,6 +685,11 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 	for (const DrawItem &it : items)
 		if (it.meshId < 0 || static_cast<size_t>(it.meshId) >= meshes_.size())
 			return -ENOENT;
+	const auto &kd = params.keyLightDir;
+	const float kn = std::sqrt(kd[0] * kd[0] + kd[1] * kd[1] + kd[2] * kd[2]);
+	if (!(kn > 0))
+		return -EINVAL;
+	const std::array<float, 3> keyLight{kd[0] / kn, kd[1] / kn, kd[2] / kn};
 
 	/*
 	 * Colour only: draw straight into the caller's buffer, bound as OSMesa's default framebuffer
@@ -732,6 +742,8 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 			gl_.glUseProgram(p.id);
 			gl_.glUniformMatrix4fv(p.uProjection, 1, GL_FALSE, proj.data());
 			gl_.glUniform1f(p.uLightIntensity, params.lightIntensity);
+			gl_.glUniform3fv(p.uKeyLight, 1, keyLight.data());
+			gl_.glUniform3fv(p.uLightWeights, 1, params.lightWeights.data());
 			gl_.glUniformMatrix4fv(p.uModelToCamera, 1, GL_FALSE, it.modelToCamera.data());
 			gl_.glUniformMatrix3fv(p.uNormalToCamera, 1, GL_FALSE, nm.data());
 			if (g.morphTexture) {

@@ -34,7 +34,17 @@ struct RenderParams {
 	std::array<float, 3> backgroundRgb{0.08f, 0.09f, 0.12f};
 	float lightIntensity = 1.0f;
 	bool mirror = false; /* flip horizontally, as a mirror shows the visitor */
+	/* Lighting, camera space: the direction towards the key light (the renderer normalises it) and
+	 * the ambient, key and fill weights. The defaults are the synthetic scenes' (pipeline/synth);
+	 * the avatars use the portrait lighting below. */
+	std::array<float, 3> keyLightDir{-0.45f, 0.55f, 0.75f};
+	std::array<float, 3> lightWeights{0.22f, 0.78f, 0.30f};
 };
+
+/* The avatars' lighting: the key from further to the side and less fill, so that a nose reads in a
+ * front view (docs/avatars.md). */
+inline constexpr std::array<float, 3> kPortraitKeyLightDir{-0.55f, 0.55f, 0.63f};
+inline constexpr std::array<float, 3> kPortraitLightWeights{0.20f, 0.80f, 0.22f};
 
 /**
  * \brief Where a render lands. Buffers are borrowed for the call and must hold width*height entries,

@@ -54,6 +54,8 @@ cv::Mat renderPanel(Renderer &r, int id, const Mesh &neutral, const std::vector<
 	if (r.updateVertices(id, pos, normals) < 0)
 		return {};
 	RenderParams p;
+	p.keyLightDir = kPortraitKeyLightDir; /* as the avatars are lit */
+	p.lightWeights = kPortraitLightWeights;
 	const int w = 190 * 2, h = 230 * 2;
 	p.camera = {w, h, 1070.0f, 1070.0f, w / 2.0f, h / 2.0f, 0.1f, 10.0f};
 	p.backgroundRgb = {0.16f, 0.18f, 0.22f};

@@ -181,6 +181,40 @@ TEST(OsmesaRenderer, NormalsTurnWithTheMesh)
 	}
 }
 
+/* The key light comes from RenderParams: a sphere lit from the left is brighter on its left, lit
+ * from the right on its right; the defaults are the synthetic scenes' lighting. */
+TEST(OsmesaRenderer, KeyLightFollowsTheParameters)
+{
+	auto r = createRenderer(320, 240);
+	ASSERT_NE(r, nullptr);
+	int id = r->addMesh(sphere(0.1f, 48, 96));
+	ASSERT_GE(id, 0);
+	RenderParams p;
+	EXPECT_EQ(p.keyLightDir, (std::array<float, 3>{-0.45f, 0.55f, 0.75f}));
+	EXPECT_EQ(p.lightWeights, (std::array<float, 3>{0.22f, 0.78f, 0.30f}));
+	p.camera = {320, 240, 400, 400, 159.5f, 119.5f, 0.1f, 10.0f};
+	DrawItem it = at(id, 0, 0, -0.8f);
+	auto leftMinusRight = [&](const Frame &f) {
+		double d = 0;
+		for (int y = 90; y < 150; ++y)
+			for (int x = 0; x < 60; ++x)
+				d += f.rgba[4 * (y * 320 + 130 - x)] - f.rgba[4 * (y * 320 + 189 + x)];
+		return d / (60 * 60);
+	};
+	for (float side : {-1.0f, 1.0f}) {
+		p.keyLightDir = {side * 0.8f, 0.2f, 0.6f};
+		Frame f(p.camera);
+		ASSERT_EQ(r->render(p, std::span(&it, 1), f.out()), 0);
+		if (side < 0)
+			EXPECT_GT(leftMinusRight(f), 10.0);
+		else
+			EXPECT_LT(leftMinusRight(f), -10.0);
+	}
+	p.keyLightDir = {0, 0, 0};
+	Frame f(p.camera);
+	EXPECT_EQ(r->render(p, std::span(&it, 1), f.out()), -EINVAL);
+}
+
 TEST(OsmesaRenderer, TopRowFirstAndMirror)
 {
 	auto r = createRenderer(320, 240);
