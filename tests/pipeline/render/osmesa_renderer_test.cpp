@@ -146,18 +146,31 @@ TEST(OsmesaRenderer, SphereSilhouetteMatchesProjection)
 	EXPECT_EQ(f.depth[0], 0.0f);
 }
 
+/* A 10 cm sphere 0.8 m in front of a 320x240 camera. */
+struct SphereScene {
+	std::unique_ptr<Renderer> r = createRenderer(320, 240);
+	RenderParams p;
+	DrawItem it;
+	int id = -1;
+	SphereScene()
+	{
+		if (r)
+			id = r->addMesh(sphere(0.1f, 48, 96));
+		p.camera = {320, 240, 400, 400, 159.5f, 119.5f, 0.1f, 10.0f};
+		it = at(id, 0, 0, -0.8f);
+	}
+};
+
 /* A uniform sphere turned about its centre looks the same: the normals must turn with the surface.
  * (They once turned the other way, which lit a turned head's cheek from behind: a seam.) */
 TEST(OsmesaRenderer, NormalsTurnWithTheMesh)
 {
-	auto r = createRenderer(320, 240);
-	ASSERT_NE(r, nullptr);
-	int id = r->addMesh(sphere(0.1f, 48, 96));
-	ASSERT_GE(id, 0);
-	RenderParams p;
-	p.camera = {320, 240, 400, 400, 159.5f, 119.5f, 0.1f, 10.0f};
+	SphereScene sc;
+	ASSERT_GE(sc.id, 0);
+	auto &r = sc.r;
+	RenderParams &p = sc.p;
+	DrawItem &it = sc.it;
 	Frame straight(p.camera);
-	DrawItem it = at(id, 0, 0, -0.8f);
 	ASSERT_EQ(r->render(p, std::span(&it, 1), straight.out()), 0);
 	for (float angle : {0.6f, -1.1f, 2.5f}) {
 		/* Turned about y, then tipped about x: column-major rotation, same centre. */
@@ -185,15 +198,13 @@ TEST(OsmesaRenderer, NormalsTurnWithTheMesh)
  * from the right on its right; the defaults are the synthetic scenes' lighting. */
 TEST(OsmesaRenderer, KeyLightFollowsTheParameters)
 {
-	auto r = createRenderer(320, 240);
-	ASSERT_NE(r, nullptr);
-	int id = r->addMesh(sphere(0.1f, 48, 96));
-	ASSERT_GE(id, 0);
-	RenderParams p;
+	SphereScene sc;
+	ASSERT_GE(sc.id, 0);
+	auto &r = sc.r;
+	RenderParams &p = sc.p;
+	const DrawItem &it = sc.it;
 	EXPECT_EQ(p.keyLightDir, (std::array<float, 3>{-0.45f, 0.55f, 0.75f}));
 	EXPECT_EQ(p.lightWeights, (std::array<float, 3>{0.22f, 0.78f, 0.30f}));
-	p.camera = {320, 240, 400, 400, 159.5f, 119.5f, 0.1f, 10.0f};
-	DrawItem it = at(id, 0, 0, -0.8f);
 	auto leftMinusRight = [&](const Frame &f) {
 		double d = 0;
 		for (int y = 90; y < 150; ++y)
