@@ -407,6 +407,9 @@ int analyze(int argc, char **argv)
 		     "ablation: the tracked face box follows all 68 points' bounds (the default: the rigid landmarks)");
 	app.add_option("--box-pose-weight", options.boxPoseWeight,
 		       "with depth, how far the tracked face box is pulled to the head pose's box (0: the landmarks' box, before session 4)");
+	app.add_option("--box-pose-yaw-start", options.boxPoseYawStartDeg, "head yaw (deg) from which the pose's box takes over");
+	app.add_option("--box-pose-yaw-full", options.boxPoseYawFullDeg,
+		       "head yaw (deg) from which the pose's box alone is used (<= start: at every yaw)");
 	app.add_flag("!--brow-height", options.definitions.browDistance,
 		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
 	try {

@@ -450,7 +450,12 @@ PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
 	}
 	scale = s0 > 1e-3f ? s1 / s0 : 1.0f;
 	centre = c1 + scale * (Eigen::Vector2f(0.5f * float(b.x0 + b.x1), 0.5f * float(b.y0 + b.y1)) - c0);
-	const float k = std::clamp(options.boxPoseWeight, 0.0f, 1.0f);
+	float k = std::clamp(options.boxPoseWeight, 0.0f, 1.0f);
+	if (k > 0.0f && options.boxPoseYawFullDeg > options.boxPoseYawStartDeg) {
+		const float yawDeg = std::fabs(compose(t.rawPose, t.anchor).yawRad()) * 57.29578f;
+		k *= std::clamp((yawDeg - options.boxPoseYawStartDeg) /
+					(options.boxPoseYawFullDeg - options.boxPoseYawStartDeg), 0.0f, 1.0f);
+	}
 	if (k > 0.0f && ctx.depth && t.poseValid && t.detectedDepthM > 0.0f) {
 		/* The detection's centre carried by the head pose: the fitted landmarks play no part in it. */
 		const ColorIntrinsics &K = options.intrinsics;

@@ -64,10 +64,14 @@ struct FacePipelineOptions {
 	bool rigidBox = true;
 	/* With depth, how far the tracked box is pulled towards the last detection's box moved and scaled by
 	 * the head pose since then, in which the fitted landmarks play no part (0: rigidBox's box alone; 1: the
-	 * pose's box alone). At 25 deg of yaw the landmarks' box feeds each fit into the next one and the fit
-	 * stays in another state after the first jaw opening; the pose's box removes that but costs eyeBlink_R
-	 * up to 0.11 of r, so it is off by default (docs/ACCURACY.md, session 4). */
+	 * pose's box alone), scaled from 0 at boxPoseYawStartDeg of head yaw to 1 at boxPoseYawFullDeg. Turned
+	 * away by 25 deg, the landmarks' box feeds each fit into the next one and the fit stayed in another
+	 * state after the first jaw opening; facing the camera the landmarks' box helps dlib close the eyes
+	 * (eyeBlink_R r up to 0.11 better). Off by default: at 25 deg it gains mouthSmile_R and the neutral
+	 * maximum but loses browInnerUp_L at +25 deg beyond the brows' noise (docs/ACCURACY.md, session 4). */
 	float boxPoseWeight = 0.0f;
+	float boxPoseYawStartDeg = 12.0f;
+	float boxPoseYawFullDeg = 20.0f;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

@@ -160,12 +160,19 @@ TEST(FacePipeline, PoseFollowsAHeadTurn)
 	EXPECT_NEAR(end.translationM.z(), 0.9f, 0.03f); /* the generic head only roughly fits the ellipsoid */
 }
 
-/* boxPoseWeight 1: the tracked box moves with the head pose, not with a fit that drifted; 0: with the fit. */
+/* The pose's box (boxPoseWeight 1 at every yaw) moves with the head pose, not with a fit that drifted; the
+ * landmarks' box (weight 0, or a frontal face under the default yaw gate) moves with the fit. */
 TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
 {
-	for (const float weight : {0.0f, 1.0f}) {
+	struct Case {
+		float weight, yawFullDeg;
+		bool poseBox;
+	};
+	for (const Case c : {Case{0.0f, 0.0f, false}, Case{1.0f, 20.0f, false}, Case{1.0f, 0.0f, true}}) {
+		SCOPED_TRACE(testing::Message() << "weight " << c.weight << ", yaw full " << c.yawFullDeg);
 		FacePipelineOptions options;
-		options.boxPoseWeight = weight;
+		options.boxPoseWeight = c.weight;
+		options.boxPoseYawFullDeg = c.yawFullDeg; /* <= start: the pose's box at every yaw */
 		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.8f})}}, options);
 		ASSERT_TRUE(s.pipeline_);
 		for (int i = 0; i < 5; ++i)
@@ -175,8 +182,7 @@ TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
 		s.detector_->biasPx = {8.0f, 0.0f};
 		for (int i = 0; i < 5; ++i)
 			s.step();
-		const float x1 = centreX();
-		EXPECT_NEAR(x1 - x0, weight > 0.0f ? 0.0f : 8.0f, 1.5f) << "weight " << weight;
+		EXPECT_NEAR(centreX() - x0, c.poseBox ? 0.0f : 8.0f, 1.5f);
 		s.detector_->biasPx = {0.0f, 0.0f};
 		for (int i = 1; i <= 20; ++i) { /* 3 cm to the image's right over 20 frames */
 			s.heads_[0].pose.translationM.x() = 0.0015f * float(i);
@@ -185,7 +191,7 @@ TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
 		for (int i = 0; i < 5; ++i)
 			s.step();
 		const float expectedPx = ColorIntrinsics{}.fx * 0.03f / 0.8f;
-		EXPECT_NEAR(centreX() - x0, expectedPx, 4.0f) << "weight " << weight;
+		EXPECT_NEAR(centreX() - x0, expectedPx, 4.0f);
 		EXPECT_EQ(s.step().personCount, 1);
 	}
 }
