@@ -65,8 +65,8 @@ struct FacePipelineOptions {
 	/* With depth, how far the tracked box is pulled towards the last detection's box moved and scaled by
 	 * the head pose since then, in which the fitted landmarks play no part (0: rigidBox's box alone; 1: the
 	 * pose's box alone), scaled from 0 at boxPoseYawStartDeg of head yaw to 1 at boxPoseYawFullDeg. Turned
-	 * away by 25 deg, the landmarks' box feeds each fit into the next one and the fit stayed in another
-	 * state after the first jaw opening; facing the camera the landmarks' box helps dlib close the eyes
+	 * away by 25 deg, the landmarks' box feeds each fit into the next one and the neutral fit wandered
+	 * between states after the first expressions; facing the camera the landmarks' box helps dlib close the eyes
 	 * (eyeBlink_R r up to 0.11 better). Off by default: at 25 deg it gains mouthSmile_R and the neutral
 	 * maximum but loses browInnerUp_L at +25 deg beyond the brows' noise (docs/ACCURACY.md, session 4). */
 	float boxPoseWeight = 0.0f;
