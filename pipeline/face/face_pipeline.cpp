@@ -244,6 +244,7 @@ struct FacePipeline::Impl {
 	PixelRect trackedBox(const Track &t) const noexcept;
 	bool liftWithDepth(Track &t) noexcept;
 	void updateAnchor(Track &t) noexcept;
+	void refineAnchorBySymmetry(Track &t) noexcept;
 	bool liftWithPnp(Track &t) noexcept;
 	void detectNewFacesRgb() noexcept;
 	void fixSelection() noexcept;
@@ -565,6 +566,51 @@ void FacePipeline::Impl::updateAnchor(Track &t) noexcept
 	const Eigen::Vector4d mean = t.anchorQuatSum.normalized();
 	t.anchor.rotation = Eigen::Quaternionf(float(mean[3]), float(mean[0]), float(mean[1]), float(mean[2])).toRotationMatrix();
 	t.anchor.translationM = (t.anchorTranslationSum / double(t.anchorCount)).cast<float>();
+	if (options.poseAnchorSymmetry && t.anchorCount == options.poseAnchorFrames)
+		refineAnchorBySymmetry(t);
+}
+
+/*
+ * A face is mirror-symmetric about its mid-sagittal plane, x = 0 in the generic face's frame, whatever pose
+ * it was first seen in; the landmark fit is not: with the person turned from the start it overestimated the
+ * turn (yaw_left / yaw_right: +2.7 / -3.1 deg of yaw, +4.2 deg of roll at -25 deg). So the reference cloud's
+ * face is mirrored about the anchor's plane and fitted back onto the cloud. With the anchor off by D (a
+ * rotation about an axis in the plane, a shift across it), the mirror image lands D^2 away: half the fit
+ * corrects the anchor. Pitch and shifts within the plane leave the mirror image in place; they stay the
+ * landmarks'. Runs once per person; the cloud buffer is free at this stage.
+ */
+void FacePipeline::Impl::refineAnchorBySymmetry(Track &t) noexcept
+{
+	/* The face in the generic face's frame (it looks along -z): the part the landmarks span, plus the forehead. */
+	constexpr float kHalfWidthM = 0.065f, kBottomM = -0.085f, kTopM = 0.085f, kBackM = -0.06f;
+	constexpr int kRounds = 2;
+	const IcpOptions &io = options.icp;
+	const size_t n = t.reference.size();
+	const size_t stride = std::max<size_t>(1, n / std::max<size_t>(1, cloud.capacity()));
+	for (int round = 0; round < kRounds; ++round) {
+		const FacePose toGeneric = inverse(t.anchor);
+		cloud.clear();
+		for (size_t i = 0; i < n && cloud.size() < cloud.capacity(); i += stride) {
+			const Eigen::Vector3f g = toGeneric.rotation * t.reference.point(int(i)) + toGeneric.translationM;
+			if (std::fabs(g.x()) > kHalfWidthM || g.y() < kBottomM || g.y() > kTopM || g.z() > kBackM)
+				continue;
+			cloud.push_back(t.anchor.rotation * Eigen::Vector3f(-g.x(), g.y(), g.z()) + t.anchor.translationM);
+		}
+		if (cloud.size() < 100)
+			return;
+		FacePose fit;
+		alignIcp(cloud, t.reference, io.firstFrameIterations, 2.0f * io.rejectDistanceM / 3.0f, io, &fit);
+		const IcpResult r = alignIcp(cloud, t.reference, io.firstFrameIterations, io.rejectDistanceM / 3.0f, io, &fit);
+		if (r.inliers < int(cloud.size()) / 3)
+			return; /* too little overlap to say */
+		const Eigen::AngleAxisf full(fit.rotation);
+		FacePose half;
+		half.rotation = Eigen::AngleAxisf(0.5f * full.angle(), full.axis()).toRotationMatrix();
+		half.translationM = (Eigen::Matrix3f::Identity() + half.rotation).inverse() * fit.translationM;
+		log().debug("pose anchor symmetry, round {}: {:.2f} deg, {:.1f} mm, {} of {} points", round,
+			    0.5f * full.angle() * 57.29578f, 1000.0f * half.translationM.norm(), r.inliers, cloud.size());
+		t.anchor = compose(inverse(half), t.anchor);
+	}
 }
 
 bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept

@@ -48,6 +48,10 @@ struct FacePipelineOptions {
 	 * (0: off, the ICP fit alone). */
 	int poseAnchorFrames = 30;
 	float poseAnchorRejectM = 0.01f;  /* landmarks farther than this from the first fit are left out */
+	/* Once the anchor's frames are in, correct its yaw, roll and sideways offset with the face's mirror
+	 * symmetry (the reference cloud mirrored about the anchor's mid-sagittal plane, fitted back onto itself):
+	 * a person who stands turned from the start biases the landmark fit by the turn (docs/pipeline.md). */
+	bool poseAnchorSymmetry = true;
 	/* Frontalisation: lift each landmark along its ray to the posed generic face (true), or to its own
 	 * depth (false). A landmark's own Kinect depth is noisy by millimetres, which a turned head rotates
 	 * into the frontal plane where the measurements are taken; the depth still poses the head. */

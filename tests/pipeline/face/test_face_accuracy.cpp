@@ -4,6 +4,8 @@
  * against the scenario's truth. The thresholds sit below the measured values (docs/ACCURACY.md) with a
  * margin, so that a regression fails CI while noise does not: jawOpen, the blinks and the smiles (r >= 0.9,
  * MAE <= 0.1; measured 0.97-0.98 and 0.03-0.04) and the head pose (median within 2.5 deg and 5 mm).
+ * A second scenario stands the person turned by +-25 deg from the first frame, where the pose anchor must
+ * not take the turned face for a frontal one (the Must-show: within 2 deg and 5 mm).
  * Skips without ../shared or dlib's model.
  */
 #include <algorithm>
@@ -44,6 +46,18 @@ constexpr const char *kScenario = R"({"seed": 5, "duration_s": 6.0, "fps": 15, "
 
 constexpr double kScoreFromS = 1.5; /* the prior alone before that */
 
+/* Turned from the first frame and held, 3 s at 15 fps: the anchor's 30 frames are in after 2 s. A blink and
+ * a smile on the way, so that the landmarks move as they do in use. */
+std::string turnedScenario(int yawDeg)
+{
+	return R"({"seed": 7, "duration_s": 3.0, "fps": 15, "people": [{"id": 1, "keyframes": [
+	{"t": 0, "pose": {"x": -0.03, "y": 0.01, "z": 0.9, "yaw": )" + std::to_string(yawDeg) +
+	       R"(, "pitch": 0, "roll": 0}, "weights": {"eyeBlink_L": 0, "eyeBlink_R": 0, "mouthSmile_L": 0, "mouthSmile_R": 0}},
+	{"t": 1.0, "weights": {"eyeBlink_L": 1, "eyeBlink_R": 1}}, {"t": 1.3, "weights": {"eyeBlink_L": 0, "eyeBlink_R": 0}},
+	{"t": 2.0, "weights": {"mouthSmile_L": 0.8, "mouthSmile_R": 0.8}}]}]})";
+}
+constexpr double kTurnedScoreFromS = 2.1;
+
 double pearson(const std::vector<double> &a, const std::vector<double> &b)
 {
 	const double n = double(a.size());
@@ -67,6 +81,7 @@ double median(std::vector<double> v)
 }
 
 struct Channel {
+	explicit Channel(const char *n) : name(n) {}
 	const char *name;
 	std::vector<double> truth, estimate;
 	double mae() const
@@ -78,68 +93,110 @@ struct Channel {
 	}
 };
 
-} /* namespace */
-
-TEST(FaceAccuracy, ShortSyntheticScenarioMeetsTheFloor)
-{
-	std::string error;
-	const auto scenario = parseScenario(kScenario, error);
-	ASSERT_TRUE(scenario) << error;
-	auto scene = SceneRenderer::create(*scenario, facekiosk::test::ictFaceKit());
-	ASSERT_TRUE(scene);
-	FacePipelineOptions options;
-	auto pipeline = FacePipeline::create(options);
-	ASSERT_TRUE(pipeline);
-
-	/* The channels the full scenarios meet r >= 0.9 on (docs/ACCURACY.md); the brows are not asserted: in a
-	 * 6 s scenario their ranges are still the prior's. */
-	std::vector<Channel> channels = {{"jawOpen", {}, {}},      {"eyeBlink_L", {}, {}},   {"eyeBlink_R", {}, {}},
-					 {"mouthSmile_L", {}, {}}, {"mouthSmile_R", {}, {}}};
-	std::vector<double> positionMm, angleDeg;
-	double neutralMax = 0.0;
+struct ScenarioRun {
 	int scored = 0, found = 0;
+	std::vector<Channel> channels;
+	std::vector<double> positionMm, angleDeg;
+	std::vector<double> yawErrorDeg, rollErrorDeg; /* signed: estimate - truth */
+	double neutralMax = 0.0;
+};
+
+/* Render the scenario frame by frame, run the pipeline and compare with the truth from scoreFromS on. */
+ScenarioRun runScenario(const char *json, double scoreFromS, const FacePipelineOptions &options, std::vector<Channel> channels)
+{
+	ScenarioRun out;
+	out.channels = std::move(channels);
+	std::string error;
+	const auto scenario = parseScenario(json, error);
+	EXPECT_TRUE(scenario) << error;
+	if (!scenario)
+		return out;
+	auto scene = SceneRenderer::create(*scenario, facekiosk::test::ictFaceKit());
+	auto pipeline = FacePipeline::create(options);
+	EXPECT_TRUE(scene && pipeline);
+	if (!scene || !pipeline)
+		return out;
 	SynthFrame frame;
 	std::vector<uint16_t> depthMm(640 * 480);
 	std::vector<TruthRow> truth;
 	constexpr double kDeg = 180.0 / std::numbers::pi;
+	const int64_t frameUs = int64_t(std::lround(1e6 / scenario->fps));
 	for (int f = 0; f < scenario->frameCount(); ++f) {
-		ASSERT_EQ(scene->render(f, frame), 0);
+		EXPECT_EQ(scene->render(f, frame), 0);
 		for (size_t i = 0; i < depthMm.size(); ++i)
 			depthMm[i] = uint16_t(std::lround(kinectRawToMm(frame.depth11[i])));
-		const FaceResult &r = pipeline->process({frame.rgb.data(), depthMm.data(), 640, 480, int64_t(f) * 66667});
+		const FaceResult &r = pipeline->process({frame.rgb.data(), depthMm.data(), 640, 480, int64_t(f) * frameUs});
 		scene->truth(f, truth);
-		ASSERT_EQ(truth.size(), 1u);
-		if (f / scenario->fps < kScoreFromS)
+		EXPECT_EQ(truth.size(), 1u);
+		if (f / scenario->fps < scoreFromS || truth.size() != 1)
 			continue;
-		++scored;
+		++out.scored;
 		if (r.personCount != 1)
 			continue;
-		++found;
+		++out.found;
 		const PersonResult &p = r.people[0];
 		const TruthRow &t = truth[0];
-		positionMm.push_back(1000.0 * (p.pose.translationM.cast<double>() - Eigen::Vector3d(t.pose.xM, t.pose.yM, t.pose.zM)).norm());
-		angleDeg.push_back(std::max({std::fabs(p.pose.yawRad() * kDeg - t.pose.yawDeg),
-					     std::fabs(p.pose.pitchRad() * kDeg - t.pose.pitchDeg),
-					     std::fabs(p.pose.rollRad() * kDeg - t.pose.rollDeg)}));
-		for (Channel &c : channels) {
+		out.positionMm.push_back(1000.0 * (p.pose.translationM.cast<double>() - Eigen::Vector3d(t.pose.xM, t.pose.yM, t.pose.zM)).norm());
+		const double yawError = p.pose.yawRad() * kDeg - t.pose.yawDeg, rollError = p.pose.rollRad() * kDeg - t.pose.rollDeg;
+		out.angleDeg.push_back(std::max({std::fabs(yawError), std::fabs(p.pose.pitchRad() * kDeg - t.pose.pitchDeg),
+						 std::fabs(rollError)}));
+		out.yawErrorDeg.push_back(yawError);
+		out.rollErrorDeg.push_back(rollError);
+		for (Channel &c : out.channels) {
 			const size_t k = *blendshapeIndex(c.name);
 			c.truth.push_back(t.weights[k]);
 			c.estimate.push_back(p.weights[k]);
 		}
 		if (std::all_of(t.weights.begin(), t.weights.end(), [](float w) { return w == 0.0f; }))
-			neutralMax = std::max(neutralMax, double(*std::max_element(p.weights.begin(), p.weights.end())));
+			out.neutralMax = std::max(out.neutralMax, double(*std::max_element(p.weights.begin(), p.weights.end())));
 	}
-	ASSERT_GT(scored, 0);
-	EXPECT_GE(found, scored - 2) << "the person is tracked in (almost) every scored frame";
-	for (const Channel &c : channels) {
-		const double r = pearson(c.truth, c.estimate);
-		std::printf("%-14s r %.3f MAE %.3f\n", c.name, r, c.mae());
-		EXPECT_GE(r, 0.9) << c.name;
+	return out;
+}
+
+} /* namespace */
+
+TEST(FaceAccuracy, ShortSyntheticScenarioMeetsTheFloor)
+{
+	/* The channels the full scenarios meet r >= 0.9 on (docs/ACCURACY.md); the brows are not asserted: in a
+	 * 6 s scenario their ranges are still the prior's. */
+	const ScenarioRun r = runScenario(kScenario, kScoreFromS, FacePipelineOptions{},
+			  {Channel("jawOpen"), Channel("eyeBlink_L"), Channel("eyeBlink_R"), Channel("mouthSmile_L"),
+			   Channel("mouthSmile_R")});
+	ASSERT_GT(r.scored, 0);
+	EXPECT_GE(r.found, r.scored - 2) << "the person is tracked in (almost) every scored frame";
+	for (const Channel &c : r.channels) {
+		const double rc = pearson(c.truth, c.estimate);
+		std::printf("%-14s r %.3f MAE %.3f\n", c.name, rc, c.mae());
+		EXPECT_GE(rc, 0.9) << c.name;
 		EXPECT_LE(c.mae(), 0.1) << c.name;
 	}
 	/* Reported, not asserted: the neutral target is not met yet (docs/ACCURACY.md). */
-	std::printf("neutral max %.3f, position median %.1f mm, angle median %.2f deg\n", neutralMax,
-		    median(positionMm), median(angleDeg));
-	EXPECT_LE(median(positionMm), 5.0);
-	EXPECT_LE(median(angleDeg), 2.5);
+	std::printf("neutral max %.3f, position median %.1f mm, angle median %.2f deg\n", r.neutralMax,
+		    median(r.positionMm), median(r.angleDeg));
+	EXPECT_LE(median(r.positionMm), 5.0);
+	EXPECT_LE(median(r.angleDeg), 2.5);
 }
+
+class TurnedFromTheStart : public ::testing::TestWithParam<int>
+{
+};
+
+/* Without the symmetry correction of the anchor this read 2.7-4.3 deg (docs/ACCURACY.md, Head pose). */
+TEST_P(TurnedFromTheStart, HeadPoseWithinTwoDegreesAndFiveMillimetres)
+{
+	const std::string json = turnedScenario(GetParam());
+	const ScenarioRun r = runScenario(json.c_str(), kTurnedScoreFromS, FacePipelineOptions{}, {});
+	ASSERT_GT(r.scored, 0);
+	EXPECT_GE(r.found, r.scored - 1);
+	std::printf("yaw %+d deg: angle median %.2f deg (yaw error %+.2f, roll error %+.2f), position median %.1f mm over %zu frames\n",
+		    GetParam(), median(r.angleDeg), median(r.yawErrorDeg), median(r.rollErrorDeg), median(r.positionMm),
+		    r.angleDeg.size());
+	EXPECT_LE(median(r.angleDeg), 2.0);
+	EXPECT_LE(median(r.positionMm), 5.0);
+	/* The anchor's own fault was an overestimated turn with a roll: both stay near 0. */
+	EXPECT_LE(std::fabs(median(r.yawErrorDeg)), 0.6);
+	EXPECT_LE(std::fabs(median(r.rollErrorDeg)), 0.6);
+}
+
+INSTANTIATE_TEST_SUITE_P(FaceAccuracy, TurnedFromTheStart, ::testing::Values(25, -25),
+			 [](const ::testing::TestParamInfo<int> &i) { return i.param > 0 ? "Yaw25" : "YawMinus25"; });
