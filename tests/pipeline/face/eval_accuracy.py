@@ -8,7 +8,8 @@ Each truth person is matched per frame to the analysed person nearest in (tx, ty
 seconds after the person first appears in truth.csv (with --until-s, only frames before T seconds). Prints
 Pearson r and MAE per key channel, the maximum weight over every channel on frames where the truth is neutral
 (and which channel reached it), the pose
-error (median and p95) and the mean signed error of yaw, pitch and roll (a bias).
+error (median and p95) and the mean signed error of yaw, pitch and roll (a bias), and with several people the
+pose error of each truth person.
 --measurements (from `facekiosk analyze --measurements`): also the r of each key channel's raw driving
 measurement (signed as it drives the shape) against the truth weight, i.e. before any range estimation.
 --json writes the same numbers as JSON.
@@ -93,6 +94,7 @@ def main():
     neutral_frames = 0
     rot_err, pos_err = [], []
     angle_bias = {c: [] for c in ("yaw", "pitch", "roll")}
+    per_person = {}  # truth person -> [(position mm, angle deg, [yaw, pitch, roll error])]
     neutral_channel = ""
     mpairs = {k: ([], []) for k in KEY}
     missing = 0
@@ -116,6 +118,8 @@ def main():
             continue
         pos_err.append(d * 1000.0)
         rot_err.append(max(abs(float(e[c]) - float(t[c])) for c in ("yaw", "pitch", "roll")))
+        per_person.setdefault(t["person"], []).append(
+            (d * 1000.0, rot_err[-1], [float(e[c]) - float(t[c]) for c in ("yaw", "pitch", "roll")]))
         for c in angle_bias:
             angle_bias[c].append(float(e[c]) - float(t[c]))
         m = meas.get((f, e["person"]))
@@ -151,6 +155,16 @@ def main():
     print(f"angle error deg (max of yaw/pitch/roll): median {pct(rot_err, 0.5):.2f} p95 {pct(rot_err, 0.95):.2f}")
     bias = {c: (sum(v) / len(v) if v else float("nan")) for c, v in angle_bias.items()}
     print("mean angle error deg: " + ", ".join(f"{c} {bias[c]:+.2f}" for c in bias))
+    # Per truth person: a p95 over several people may be one person's constant error.
+    out["pose_by_person"] = {}
+    for p, v in sorted(per_person.items()):
+        pb = [sum(x[2][i] for x in v) / len(v) for i in range(3)]
+        pp = {"frames": len(v), "position_mm_median": pct([x[0] for x in v], 0.5),
+              "angle_deg_median": pct([x[1] for x in v], 0.5), "angle_bias_deg": dict(zip(("yaw", "pitch", "roll"), pb))}
+        out["pose_by_person"][p] = pp
+        if len(per_person) > 1:
+            print(f"  person {p}: position median {pp['position_mm_median']:.1f} mm, angle median "
+                  f"{pp['angle_deg_median']:.2f} deg, mean error yaw {pb[0]:+.2f} pitch {pb[1]:+.2f} roll {pb[2]:+.2f}")
     out.update({"neutral_frames": neutral_frames, "neutral_max": neutral_max, "neutral_channel": neutral_channel,
                 "position_mm_median": pct(pos_err, 0.5), "position_mm_p95": pct(pos_err, 0.95),
                 "angle_deg_median": pct(rot_err, 0.5), "angle_deg_p95": pct(rot_err, 0.95), "angle_bias_deg": bias})
