@@ -386,6 +386,8 @@ int analyze(int argc, char **argv)
 		       "frames whose rigid landmarks anchor the head frame (0: the generic head's ICP fit alone)");
 	app.add_flag("!--no-pose-symmetry", options.poseAnchorSymmetry,
 		     "do not correct the anchor's yaw and roll with the face's mirror symmetry");
+	app.add_option("--pose-far-nostril-deg", options.poseAnchorFarNostrilDeg,
+		       "turned further than this, the far nostrils leave the pose anchor's fit (0: never)");
 	app.add_option("--min-span-fraction", options.expression.minSpanFraction, "a learned span never below this share of the prior's");
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");

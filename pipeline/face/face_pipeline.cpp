@@ -556,6 +556,19 @@ void FacePipeline::Impl::updateAnchor(Track &t) noexcept
 	FacePose fit;
 	if (!fitRigid(genericFace68(), t.cameraM, t.cameraValid, options.poseAnchorRejectM, &fit))
 		return;
+	/* With the head turned, the far nostrils' depth windows reach past the nose's silhouette onto the cheek
+	 * behind (9 mm deep at -25 deg yaw): leave them out. The far side is the deeper one of the fitted face. */
+	const auto &face = genericFace68();
+	const float dz = (fit.rotation * (face[35] - face[31])).z();
+	if (options.poseAnchorFarNostrilDeg > 0.0f &&
+	    std::fabs(dz) > std::sin(options.poseAnchorFarNostrilDeg * 0.01745329f) * (face[35] - face[31]).norm()) {
+		std::array<bool, kLandmarkCount> valid = t.cameraValid;
+		for (int i : dz > 0 ? std::array<int, 2>{34, 35} : std::array<int, 2>{31, 32})
+			valid[size_t(i)] = false;
+		FacePose near;
+		if (fitRigid(face, t.cameraM, valid, options.poseAnchorRejectM, &near))
+			fit = near;
+	}
 	const FacePose a = compose(inverse(t.rawPose), fit);
 	Eigen::Vector4d q = Eigen::Quaternionf(a.rotation).normalized().coeffs().cast<double>();
 	if (t.anchorCount > 0 && q.dot(t.anchorQuatSum) < 0)

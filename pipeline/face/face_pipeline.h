@@ -52,6 +52,7 @@ struct FacePipelineOptions {
 	 * symmetry (the reference cloud mirrored about the anchor's mid-sagittal plane, fitted back onto itself):
 	 * a person who stands turned from the start biases the landmark fit by the turn (docs/pipeline.md). */
 	bool poseAnchorSymmetry = true;
+	float poseAnchorFarNostrilDeg = 12.0f; /* turned further than this, the far nostrils leave the anchor fit (0: never) */
 	/* Frontalisation: lift each landmark along its ray to the posed generic face (true), or to its own
 	 * depth (false). A landmark's own Kinect depth is noisy by millimetres, which a turned head rotates
 	 * into the frontal plane where the measurements are taken; the depth still poses the head. */

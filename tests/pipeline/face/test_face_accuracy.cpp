@@ -97,7 +97,7 @@ struct ScenarioRun {
 	int scored = 0, found = 0;
 	std::vector<Channel> channels;
 	std::vector<double> positionMm, angleDeg;
-	std::vector<double> yawErrorDeg, rollErrorDeg; /* signed: estimate - truth */
+	std::vector<double> yawErrorDeg, pitchErrorDeg, rollErrorDeg; /* signed: estimate - truth */
 	double neutralMax = 0.0;
 };
 
@@ -138,9 +138,10 @@ ScenarioRun runScenario(const char *json, double scoreFromS, const FacePipelineO
 		const TruthRow &t = truth[0];
 		out.positionMm.push_back(1000.0 * (p.pose.translationM.cast<double>() - Eigen::Vector3d(t.pose.xM, t.pose.yM, t.pose.zM)).norm());
 		const double yawError = p.pose.yawRad() * kDeg - t.pose.yawDeg, rollError = p.pose.rollRad() * kDeg - t.pose.rollDeg;
-		out.angleDeg.push_back(std::max({std::fabs(yawError), std::fabs(p.pose.pitchRad() * kDeg - t.pose.pitchDeg),
-						 std::fabs(rollError)}));
+		const double pitchError = p.pose.pitchRad() * kDeg - t.pose.pitchDeg;
+		out.angleDeg.push_back(std::max({std::fabs(yawError), std::fabs(pitchError), std::fabs(rollError)}));
 		out.yawErrorDeg.push_back(yawError);
+		out.pitchErrorDeg.push_back(pitchError);
 		out.rollErrorDeg.push_back(rollError);
 		for (Channel &c : out.channels) {
 			const size_t k = *blendshapeIndex(c.name);
@@ -181,21 +182,25 @@ class TurnedFromTheStart : public ::testing::TestWithParam<int>
 {
 };
 
-/* Without the symmetry correction of the anchor this read 2.7-4.3 deg (docs/ACCURACY.md, Head pose). */
+/* Without the symmetry correction of the anchor the full yaw scenarios read 2.9-3.8 deg (docs/ACCURACY.md,
+ * Head pose); here it fails the yaw (+25) and roll (-25) limits, and without leaving out the far nostrils
+ * the pitch limit at -25. */
 TEST_P(TurnedFromTheStart, HeadPoseWithinTwoDegreesAndFiveMillimetres)
 {
 	const std::string json = turnedScenario(GetParam());
 	const ScenarioRun r = runScenario(json.c_str(), kTurnedScoreFromS, FacePipelineOptions{}, {});
 	ASSERT_GT(r.scored, 0);
 	EXPECT_GE(r.found, r.scored - 1);
-	std::printf("yaw %+d deg: angle median %.2f deg (yaw error %+.2f, roll error %+.2f), position median %.1f mm over %zu frames\n",
-		    GetParam(), median(r.angleDeg), median(r.yawErrorDeg), median(r.rollErrorDeg), median(r.positionMm),
-		    r.angleDeg.size());
+	std::printf("yaw %+d deg: angle median %.2f deg (yaw error %+.2f, pitch %+.2f, roll %+.2f), position median %.1f mm over %zu frames\n",
+		    GetParam(), median(r.angleDeg), median(r.yawErrorDeg), median(r.pitchErrorDeg), median(r.rollErrorDeg),
+		    median(r.positionMm), r.angleDeg.size());
 	EXPECT_LE(median(r.angleDeg), 2.0);
 	EXPECT_LE(median(r.positionMm), 5.0);
 	/* The anchor's own fault was an overestimated turn with a roll: both stay near 0. */
 	EXPECT_LE(std::fabs(median(r.yawErrorDeg)), 0.6);
 	EXPECT_LE(std::fabs(median(r.rollErrorDeg)), 0.6);
+	/* The far nostrils' depth read the cheek behind the nose: -1.1 deg of pitch at -25 deg with them. */
+	EXPECT_LE(std::fabs(median(r.pitchErrorDeg)), 0.7);
 }
 
 INSTANTIATE_TEST_SUITE_P(FaceAccuracy, TurnedFromTheStart, ::testing::Values(25, -25),
