@@ -850,7 +850,7 @@ HeadStyle stylisedHeadStyle()
 	HeadStyle s;
 	s.name = "pip";
 	s.rows = 106;
-	s.columns = 106;
+	s.columns = 102;
 	s.widthScale = 1.10f;
 	s.jawWidth = 0.95f;
 	s.eyeScale = 1.35f;

@@ -17,7 +17,7 @@ namespace facekiosk::pipeline {
 struct HeadStyle {
 	std::string name = "ada";
 	int rows = 114;    /* latitude rings of the skin (denser over the face and the hairline) */
-	int columns = 110; /* vertices per ring (denser over the face) */
+	int columns = 106; /* vertices per ring (denser over the face) */
 	float headScale = 1.0f;
 	float widthScale = 1.0f;  /* x */
 	float jawWidth = 0.93f;   /* lower-face width factor */
