@@ -401,9 +401,12 @@ void HeadBuilder::colourSkin()
 			const double fringe = sweep > 0 ? smoothstep(0.05, 0.45, aphi) * (1 - smoothstep(0.75, 1.05, aphi)) : 0.0;
 			const double side = smoothstep(0.8, 1.1, aphi), k = (1 - 0.4 * side) * (1 + 0.6 * fringe);
 			/* The colour turns before the volume rises: a skin-coloured bulge read as a bald band. */
-			double hair = smoothstep(-0.010 * k, 0.004 * k, d);
+			double hair = smoothstep(-0.005 * k, 0.003 * k, d);
 			double volume = smoothstep(-0.002 * k, 0.018 * k, d);
-			if (volume > 0) {
+			/* The colour is blended wherever the ramp is above zero, not only where the volume
+			 * starts: cut there, it jumped from skin to 60% hair within one ring (a stair-stepped
+			 * hairline). */
+			if (hair > 0) {
 				double streak = 0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c);
 				/* The shadowed underside of the hair at the bob's edge. */
 				streak *= 1 - 0.45 * side * (1 - smoothstep(0.0, 0.012, d));
@@ -411,6 +414,8 @@ void HeadBuilder::colourSkin()
 						   static_cast<float>(s_.hairRgb[2] * streak)}, hair);
 				if (hair > 0.5)
 					m = Material::Hair;
+			}
+			if (volume > 0) {
 				V3 &q = pos_[v];
 				/* Out from the head's centre, horizontally below eye level: the bob hangs. */
 				V3 dir{q[0], q[1] > 0.01 ? q[1] - 0.01 : 0.15 * (q[1] - 0.01), q[2]};
