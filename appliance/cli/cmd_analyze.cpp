@@ -395,6 +395,15 @@ int analyze(int argc, char **argv)
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
 	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,
 		     "ablation: a noise dead zone wider than the span reads a value beyond the range as 0 (before session 4)");
+	app.add_option("--far-side-start-deg", options.expression.farSideStartDeg,
+		       "|yaw| from which the far side's visibility falls below 1");
+	app.add_option("--far-side-full-deg", options.expression.farSideFullDeg, "|yaw| at which the far side's visibility is 0");
+	app.add_flag("--far-side-blend,!--no-far-side-blend", options.expression.farSideBlend,
+		     "a far bilateral shape becomes v * own + (1 - v) * the near side's");
+	app.add_flag("--far-side-damp-lateral,!--no-far-side-damp-lateral", options.expression.farSideDampLateral,
+		     "mouthLeft/mouthRight scaled by the far side's visibility (--no-...: before session 6)");
+	app.add_option("--far-side-sample-min-visibility", options.expression.farSideSampleMinVisibility,
+		       "below this visibility the far side adds no range samples (0: off)");
 	app.add_option("--noise-step-clamp", options.expression.noiseStepClamp,
 		       "a frame-to-frame step enters the noise estimate clamped at this many sigmas");
 	app.add_option("--occluded-landmarks", options.occludedLandmarks,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace facekiosk::pipeline {
 
@@ -89,6 +90,11 @@ ExpressionOptions::defaultMeasurementConfigs(const MeasurementDefinitions &defs)
 	return c;
 }
 
+std::array<MeasurementConfig, kMeasurementCount> ExpressionOptions::defaultMeasurementConfigs()
+{
+	return defaultMeasurementConfigs(MeasurementDefinitions{});
+}
+
 std::span<const ShapeDrive> shapeDrives() { return kDrives; }
 
 void ExpressionEstimator::configure(const ExpressionOptions &options)
@@ -99,6 +105,18 @@ void ExpressionEstimator::configure(const ExpressionOptions &options)
 	scratch_.assign(size_t(options_.samples.capacity), Sample{});
 	for (size_t i = 0; i < kDrives.size(); ++i)
 		driveIndex_[i] = int(blendshapeIndex(kDrives[i].shape).value_or(0));
+	/* Every driven "<name>_L" with its "<name>_R" */
+	pairCount_ = 0;
+	for (const ShapeDrive &d : kDrives) {
+		if (!d.shape.ends_with("_L") || pairCount_ >= int(pairIndex_.size()))
+			continue;
+		std::string right(d.shape);
+		right.back() = 'R';
+		const auto l = blendshapeIndex(d.shape), r = blendshapeIndex(right);
+		if (l && r)
+			pairIndex_[size_t(pairCount_++)] = {int(*l), int(*r)};
+	}
+	lateralIndex_ = {int(blendshapeIndex("mouthLeft").value_or(0)), int(blendshapeIndex("mouthRight").value_or(0))};
 	reset();
 }
 
@@ -191,15 +209,27 @@ void ExpressionEstimator::estimateRanges() noexcept
 	}
 }
 
-void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask) noexcept
+float ExpressionEstimator::farSideVisibility(float yawDeg) const noexcept
+{
+	const float span = std::max(1e-3f, options_.farSideFullDeg - options_.farSideStartDeg);
+	return 1.0f - std::clamp((std::fabs(yawDeg) - options_.farSideStartDeg) / span, 0.0f, 1.0f);
+}
+
+void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask, float yawDeg) noexcept
 {
 	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
 	auto held = [&](int i) { return (heldBits >> i & 1u) != 0; };
+	const float visibility = farSideVisibility(yawDeg);
+	const bool leftFar = yawDeg > 0.0f;
+	/* The far side's landmarks sit on a foreshortened, self-occluded face: their samples teach wrong ends. */
+	uint32_t unsampled = 0;
+	if (visibility < options_.farSideSampleMinVisibility)
+		unsampled = leftFar ? kLeftMeasurements : kRightMeasurements;
 	const bool sampled = options_.estimator == RangeEstimator::Paper || options_.estimator == RangeEstimator::MedianTrimmed;
 	/* Weight 0 is a frame that must not teach the ranges (no depth under the landmarks), even without weighting. */
 	const bool teaches = sampleWeight > 0.0f;
 	for (int i = 0; i < kMeasurementCount; ++i) {
-		if (held(i) || !teaches)
+		if (held(i) || !teaches || (unsampled >> i & 1u) != 0)
 			continue;
 		const float g = m[size_t(i)];
 		if (sampled) {
@@ -262,6 +292,15 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		const float v = std::clamp(d.gain * float(d.side) * normalised_[size_t(d.measurement)], 0.0f, 1.0f);
 		raw_[size_t(driveIndex_[k])] = std::max(raw_[size_t(driveIndex_[k])], v);
 	}
+	if (options_.farSideBlend && visibility < 1.0f) {
+		for (int p = 0; p < pairCount_; ++p) {
+			const int far = pairIndex_[size_t(p)][leftFar ? 0 : 1], near = pairIndex_[size_t(p)][leftFar ? 1 : 0];
+			raw_[size_t(far)] = lerp(raw_[size_t(near)], raw_[size_t(far)], visibility);
+		}
+	}
+	if (options_.farSideDampLateral)
+		for (int i : lateralIndex_)
+			raw_[size_t(i)] *= visibility;
 	const float s = frames_ == 1 ? 1.0f : options_.smoothing;
 	for (size_t i = 0; i < kBlendshapeCount; ++i)
 		weights_[i] += s * (raw_[i] - weights_[i]);

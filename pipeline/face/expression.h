@@ -66,10 +66,19 @@ struct ExpressionOptions {
 	int rangeUpdateInterval = 2;   /* frames between range re-estimations (the bidirectional merge is O(n^2)) */
 	float decayPerUpdate = 0.001f; /* MedianDecay: extremes decay toward the median (OpenSeeFace) */
 	std::array<MeasurementConfig, kMeasurementCount> measurements = defaultMeasurementConfigs();
+	/* The far side under yaw (docs/ACCURACY.md, "Far side under yaw"): its visibility v falls linearly from
+	 * 1 at |yaw| = farSideStartDeg to 0 at farSideFullDeg; yaw > 0 turns the subject's left side away. */
+	float farSideStartDeg = 10.0f;
+	float farSideFullDeg = 25.0f;
+	bool farSideBlend = false;       /* a far bilateral shape becomes v * own + (1 - v) * near (off: it loses) */
+	bool farSideDampLateral = true;  /* mouthLeft/Right scaled by v: a turned face's mouth centre is biased */
+	float farSideSampleMinVisibility = 0.0f; /* below this v the far side adds no range samples (0: off) */
 
 	/** \brief The population prior for these measurement definitions (ICT-FaceKit's generic face). */
 	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs(
-		const MeasurementDefinitions &definitions = {});
+		const MeasurementDefinitions &definitions);
+	/* The default definitions' (no default argument: its temporary trips g++ 12's -Wdangling-pointer) */
+	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs();
 };
 
 /** \brief The measurement-to-blendshape table (docs/pipeline.md). */
@@ -88,9 +97,12 @@ public:
 	/**
 	 * \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. The
 	 * measurements whose bit is set in `heldMask` (bit i = Measurement i; e.g. occluded by a hand) add no
-	 * sample and keep their last normalised value.
+	 * sample and keep their last normalised value. `yawDeg` is the head's yaw (> 0: the subject's left side
+	 * turned away), for the far-side options.
 	 */
-	void update(const Measurements &m, float sampleWeight, uint32_t heldMask = 0) noexcept;
+	void update(const Measurements &m, float sampleWeight, uint32_t heldMask = 0, float yawDeg = 0.0f) noexcept;
+	/** \brief The far side's visibility in [0, 1] at this yaw (1: frontal). */
+	float farSideVisibility(float yawDeg) const noexcept;
 	const BlendshapeWeights &weights() const { return weights_; }
 	/** \brief The signed normalised value of each measurement in [-1, 1] from the last update. */
 	const std::array<float, kMeasurementCount> &normalised() const { return normalised_; }
@@ -114,6 +126,10 @@ private:
 	BlendshapeWeights weights_{};
 	BlendshapeWeights raw_{};
 	std::array<int, 64> driveIndex_{};
+	/* Bilateral shapes as (left, right) blendshape indices; lateral mouth shapes */
+	std::array<std::array<int, 2>, 32> pairIndex_{};
+	int pairCount_ = 0;
+	std::array<int, 2> lateralIndex_{};
 	int frames_ = 0;
 	double ownWeight_ = 0.0;
 };

@@ -911,7 +911,8 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
 		for (auto &t : s.tracks)
 			if (t.active && t.measValid)
-				t.expr.update(t.meas, t.sampleW, t.heldMeasurements);
+				t.expr.update(t.meas, t.sampleW, t.heldMeasurements,
+					      compose(t.rawPose, t.anchor).yawRad() * 57.29578f);
 	});
 	for (auto &s : m.stages)
 		if (s->configure(options.width, options.height) < 0)

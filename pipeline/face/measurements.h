@@ -43,6 +43,13 @@ static_assert(kMeasurementCount <= 32, "a measurement mask is a uint32_t");
 inline constexpr uint32_t kAllMeasurements = (1u << kMeasurementCount) - 1u;
 using Measurements = std::array<float, kMeasurementCount>;
 
+/** \brief The subject's left side's measurements (each is followed by its right one in the enum), and the right's. */
+inline constexpr uint32_t kLeftMeasurements = 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowInnerL) |
+					      1u << int(Measurement::BrowOuterL) | 1u << int(Measurement::EyelidL) |
+					      1u << int(Measurement::NostrilL) | 1u << int(Measurement::CornerL) |
+					      1u << int(Measurement::HalfWidthL) | 1u << int(Measurement::UpperLipL);
+inline constexpr uint32_t kRightMeasurements = kLeftMeasurements << 1;
+
 inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNames = {
 	"mouthOpen", "mouthWidth", "lipOffsetX", "browEyeL", "browEyeR", "browInnerL", "browInnerR",
 	"browOuterL", "browOuterR", "eyelidL", "eyelidR", "nostrilL", "nostrilR", "cornerL", "cornerR",

@@ -388,3 +388,83 @@ TEST(Expression, AtLeastTwentyShapesDriven)
 	}
 	EXPECT_GE(std::count(driven.begin(), driven.end(), true), 20);
 }
+
+namespace {
+
+/* Measurements at the population prior's rest, with the subject's right mouth corner pulled up (a smile
+ * that only the near side's landmarks show at yaw +25 deg) and the mouth centre shifted by `shift`. */
+Measurements restWithNearSmile(bool smile, float shift = 0.0f)
+{
+	const auto prior = ExpressionOptions::defaultMeasurementConfigs();
+	Measurements m{};
+	for (int i = 0; i < kMeasurementCount; ++i)
+		m[size_t(i)] = prior[size_t(i)].prior.rest;
+	if (smile)
+		m[size_t(Measurement::CornerR)] -= 2.0f * prior[size_t(Measurement::CornerR)].prior.lowSpan;
+	m[size_t(Measurement::MouthShiftX)] += shift;
+	return m;
+}
+
+} /* namespace */
+
+/* The far side under yaw: with the blend on, a far bilateral shape follows the near one as its visibility
+ * falls (half way at 17.5 deg with the 10-25 deg ramp), and is its own at frontal; mouthLeft/Right fade. */
+TEST(Expression, FarSideFollowsTheNearSideUnderYaw)
+{
+	ExpressionOptions o;
+	o.farSideBlend = true;
+	const size_t smileL = *blendshapeIndex("mouthSmile_L"), smileR = *blendshapeIndex("mouthSmile_R");
+	const size_t left = *blendshapeIndex("mouthLeft");
+	struct Case {
+		float yawDeg, farShare;
+	};
+	for (const Case c : {Case{0.0f, 0.0f}, Case{17.5f, 0.5f}, Case{25.0f, 1.0f}, Case{40.0f, 1.0f}}) {
+		SCOPED_TRACE(c.yawDeg);
+		ExpressionEstimator e;
+		e.configure(o);
+		EXPECT_NEAR(e.farSideVisibility(c.yawDeg), 1.0f - c.farShare, 1e-5f);
+		for (int i = 0; i < 60; ++i)
+			e.update(restWithNearSmile(false), 0.9f, 0, c.yawDeg);
+		EXPECT_LT(e.weights()[smileL], 0.05f);
+		for (int i = 0; i < 10; ++i)
+			e.update(restWithNearSmile(true), 0.9f, 0, c.yawDeg);
+		ASSERT_GT(e.weights()[smileR], 0.9f);
+		EXPECT_NEAR(e.weights()[smileL], c.farShare * e.weights()[smileR], 0.03f);
+		/* The subject's right side is far at negative yaw: its own (still) corner reads the left's 0. */
+		ExpressionEstimator mirrored;
+		mirrored.configure(o);
+		for (int i = 0; i < 10; ++i)
+			mirrored.update(restWithNearSmile(true), 0.9f, 0, -c.yawDeg);
+		EXPECT_NEAR(mirrored.weights()[smileR], (1.0f - c.farShare) * e.weights()[smileR], 0.03f);
+		EXPECT_LT(mirrored.weights()[smileL], 0.05f);
+		/* A mouth centre shifted by a full prior span reads mouthLeft 1 at frontal, less with the far side
+		 * hidden (the lateral damping is on by default). */
+		ExpressionEstimator shifted;
+		shifted.configure(o);
+		for (int i = 0; i < 10; ++i)
+			shifted.update(restWithNearSmile(false, 0.2f), 0.9f, 0, c.yawDeg);
+		EXPECT_NEAR(shifted.weights()[left], 1.0f - c.farShare, 0.03f);
+	}
+}
+
+/* Without the blend (the default) the far side stays its own at any yaw; with the sample gate its samples
+ * stay out of the range estimation while it is hidden. */
+TEST(Expression, FarSideIsItsOwnWithoutTheBlendAndTheGateKeepsItsSamplesOut)
+{
+	ExpressionOptions o;
+	o.farSideSampleMinVisibility = 0.5f;
+	ExpressionEstimator e;
+	e.configure(o);
+	const size_t smileL = *blendshapeIndex("mouthSmile_L"), smileR = *blendshapeIndex("mouthSmile_R");
+	for (int i = 0; i < 10; ++i)
+		e.update(restWithNearSmile(true), 0.9f, 0, 25.0f);
+	EXPECT_GT(e.weights()[smileR], 0.9f);
+	EXPECT_LT(e.weights()[smileL], 0.05f);
+	EXPECT_EQ(e.sampleSet(Measurement::CornerL).samples().size(), 0u);
+	EXPECT_EQ(e.sampleSet(Measurement::BrowInnerL).samples().size(), 0u);
+	EXPECT_GT(e.sampleSet(Measurement::CornerR).samples().size(), 0u);
+	EXPECT_GT(e.sampleSet(Measurement::MouthOpen).samples().size(), 0u);
+	/* Turned back to frontal, the left side samples again. */
+	e.update(restWithNearSmile(false), 0.9f, 0, 5.0f);
+	EXPECT_GT(e.sampleSet(Measurement::CornerL).samples().size(), 0u);
+}
