@@ -401,7 +401,7 @@ int analyze(int argc, char **argv)
 	app.add_flag("--far-side-blend,!--no-far-side-blend", options.expression.farSideBlend,
 		     "a far bilateral shape becomes v * own + (1 - v) * the near side's");
 	app.add_flag("--far-side-damp-lateral,!--no-far-side-damp-lateral", options.expression.farSideDampLateral,
-		     "mouthLeft/mouthRight scaled by the far side's visibility (--no-...: before session 6)");
+		     "mouthLeft/mouthRight scaled by the far side's visibility (--no-...: before session 4)");
 	app.add_option("--far-side-sample-min-visibility", options.expression.farSideSampleMinVisibility,
 		       "below this visibility the far side adds no range samples (0: off)");
 	app.add_option("--noise-step-clamp", options.expression.noiseStepClamp,

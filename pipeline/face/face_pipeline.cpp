@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/SVD>
@@ -106,6 +107,14 @@ FacePose compose(const FacePose &a, const FacePose &b)
 	p.rotation = a.rotation * b.rotation;
 	p.translationM = a.rotation * b.translationM + a.translationM;
 	return p;
+}
+
+constexpr float kRadToDeg = 180.0f / std::numbers::pi_v<float>;
+
+/* The head's yaw as reported (the anchored pose), in degrees: > 0 turns the subject's left side away. */
+float headYawDeg(const Track &t)
+{
+	return compose(t.rawPose, t.anchor).yawRad() * kRadToDeg;
 }
 
 FacePose inverse(const FacePose &a)
@@ -453,7 +462,7 @@ PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
 	centre = c1 + scale * (Eigen::Vector2f(0.5f * float(b.x0 + b.x1), 0.5f * float(b.y0 + b.y1)) - c0);
 	float k = std::clamp(options.boxPoseWeight, 0.0f, 1.0f);
 	if (k > 0.0f && options.boxPoseYawFullDeg > options.boxPoseYawStartDeg) {
-		const float yawDeg = std::fabs(compose(t.rawPose, t.anchor).yawRad()) * 57.29578f;
+		const float yawDeg = std::fabs(headYawDeg(t));
 		k *= std::clamp((yawDeg - options.boxPoseYawStartDeg) /
 					(options.boxPoseYawFullDeg - options.boxPoseYawStartDeg), 0.0f, 1.0f);
 	}
@@ -590,7 +599,7 @@ void FacePipeline::Impl::updateAnchor(Track &t) noexcept
 	const auto &face = genericFace68();
 	const float dz = (fit.rotation * (face[35] - face[31])).z();
 	if (options.poseAnchorFarNostrilDeg > 0.0f &&
-	    std::fabs(dz) > std::sin(options.poseAnchorFarNostrilDeg * 0.01745329f) * (face[35] - face[31]).norm()) {
+	    std::fabs(dz) > std::sin(options.poseAnchorFarNostrilDeg / kRadToDeg) * (face[35] - face[31]).norm()) {
 		std::array<bool, kLandmarkCount> valid = t.cameraValid;
 		for (int i : dz > 0 ? std::array<int, 2>{34, 35} : std::array<int, 2>{31, 32})
 			valid[size_t(i)] = false;
@@ -650,7 +659,7 @@ void FacePipeline::Impl::refineAnchorBySymmetry(Track &t) noexcept
 		half.rotation = Eigen::AngleAxisf(0.5f * full.angle(), full.axis()).toRotationMatrix();
 		half.translationM = (Eigen::Matrix3f::Identity() + half.rotation).inverse() * fit.translationM;
 		log().debug("pose anchor symmetry, round {}: {:.2f} deg, {:.1f} mm, {} of {} points", round,
-			    0.5f * full.angle() * 57.29578f, 1000.0f * half.translationM.norm(), r.inliers, cloud.size());
+			    0.5f * full.angle() * kRadToDeg, 1000.0f * half.translationM.norm(), r.inliers, cloud.size());
 		t.anchor = compose(inverse(half), t.anchor);
 	}
 }
@@ -911,8 +920,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
 		for (auto &t : s.tracks)
 			if (t.active && t.measValid)
-				t.expr.update(t.meas, t.sampleW, t.heldMeasurements,
-					      compose(t.rawPose, t.anchor).yawRad() * 57.29578f);
+				t.expr.update(t.meas, t.sampleW, t.heldMeasurements, headYawDeg(t));
 	});
 	for (auto &s : m.stages)
 		if (s->configure(options.width, options.height) < 0)
