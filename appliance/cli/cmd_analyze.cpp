@@ -425,6 +425,23 @@ int analyze(int argc, char **argv)
 		       "head yaw (deg) from which the pose's box alone is used (<= start: at every yaw)");
 	app.add_flag("!--brow-height", options.definitions.browDistance,
 		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
+	app.add_flag("!--no-brow-refine", options.brows.enabled,
+		     "keep dlib's brow points (the default moves them onto the brow's upper edge in the image, session 5)");
+	app.add_flag("!--brow-from-bridge", options.definitions.browRigidReference,
+		     "measure the brows against p27 (before session 5; the default: half the nose tip's height in the head frame)");
+	app.add_option("--brow-nose-tip-weight", options.definitions.browNoseTipWeight,
+		       "the brows' reference: this share of the nose tip's height in the head frame (0: the head frame alone)");
+	app.add_option("--brow-search", options.brows.searchIed, "brow refinement: half-length of the profile, inner eye distances");
+	app.add_option("--brow-strip", options.brows.stripIed, "brow refinement: half-width of the averaged strip, inner eye distances");
+	app.add_option("--brow-edge", options.brows.edgeIed, "brow refinement: half-span of the edge difference, inner eye distances");
+	app.add_option("--brow-min-contrast", options.brows.minContrast,
+		       "brow refinement: grey levels the edge needs, else dlib's point stays");
+	app.add_option("--brow-deviation", options.brows.maxDeviationIed,
+		       "brow refinement: a point this far from its brow's median shift takes the median (inner eye distances)");
+	app.add_flag("!--brow-ends-own-edge", options.brows.endsFollowNeighbour,
+		     "brow refinement: the brows' outer ends look for their own edge (the default: they take their neighbour's shift)");
+	app.add_option("--brow-min-points", options.brows.minPointsPerBrow,
+		       "brow refinement: fewer of a brow's 5 points on an edge keep dlib's brow");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {

@@ -7,6 +7,7 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
 
 target_sources(facekiosk_pipeline PRIVATE
+	brow_refiner.cpp
 	dlib_landmark_detector.cpp
 	expression.cpp
 	face_pipeline.cpp

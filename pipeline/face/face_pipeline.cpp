@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/face/brow_refiner.h"
 #include "pipeline/face/generic_face.h"
 #include "pipeline/face/measurements.h"
 #include "pipeline/face/stage.h"
@@ -194,6 +195,7 @@ struct FaceFrameContext {
 struct FacePipeline::Impl {
 	FacePipelineOptions options;
 	std::unique_ptr<LandmarkDetector> detector;
+	BrowRefiner browRefiner;
 	HeadSegmenter segmenter;
 	NearestReference genericHead;
 	Eigen::Vector3f genericCentroid{0, 0, 0};
@@ -510,14 +512,18 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 	++t.sinceDetect;
 	/* With depth the head region says where the face is and validate() checks the fit against it: detect
 	 * again only on loss (HOG costs milliseconds and allocates). RGB-only, also every N frames. */
+	bool tracked = false;
 	if (t.haveFace && (ctx.depth || t.sinceDetect < options.redetectEveryFrames)) {
 		const PixelRect box = trackedBox(t);
-		if (detector->fit(img, box, &t.points) && validate()) {
+		tracked = detector->fit(img, box, &t.points) && validate();
+		if (tracked)
 			t.faceBox = box;
-			return true;
-		}
 	}
-	t.haveFace = detect();
+	if (!tracked)
+		t.haveFace = detect();
+	/* After the fit: the tracked box follows the rigid landmarks only, so the brows do not feed back. */
+	if (t.haveFace)
+		browRefiner.refine(img, &t.points);
 	return t.haveFace;
 }
 
@@ -866,6 +872,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	std::unique_ptr<FacePipeline> p(new FacePipeline());
 	Impl &m = *p->impl_;
 	m.options = options;
+	m.browRefiner = BrowRefiner(options.brows);
 	m.detector = std::move(detector);
 	m.segmenter = HeadSegmenter(options.segmenter);
 	if (m.segmenter.configure(options.width, options.height) < 0) {

@@ -5,6 +5,7 @@
 #include <string>
 #include <string_view>
 
+#include "pipeline/face/brow_refiner.h"
 #include "pipeline/face/expression.h"
 #include "pipeline/face/face_types.h"
 #include "pipeline/face/head_segmenter.h"
@@ -64,6 +65,9 @@ struct FacePipelineOptions {
 	/* The eyelid and browDown definitions; ExpressionOptions::defaultMeasurementConfigs() gives the prior
 	 * that goes with each. */
 	MeasurementDefinitions definitions;
+	/* The brow points moved onto the brow's upper edge in the image after the landmark fit (enabled =
+	 * false: dlib's points, the behaviour before session 5; docs/pipeline.md "Brows"). */
+	BrowRefinerOptions brows;
 	/* Landmark tracking: the next frame's face box is the last detection's, moved and scaled with the rigid
 	 * landmarks (true), or the last landmarks' bounds with the detection's offsets (false). */
 	bool rigidBox = true;

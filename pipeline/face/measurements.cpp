@@ -1,5 +1,7 @@
 #include "pipeline/face/measurements.h"
 
+#include "pipeline/face/generic_face.h"
+
 namespace facekiosk::pipeline {
 
 float innerEyeDistanceM(const Landmarks &lm) noexcept
@@ -29,12 +31,19 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	set(Measurement::MouthOpen, dist(62, 66));
 	set(Measurement::MouthWidth, dist(48, 54));
 	set(Measurement::LipOffsetX, P(57).x() - P(51).x());
-	/* Brows against the top of the nose bridge (27), not the eye corners: dlib drags the eye corners down
-	 * when the eyes close, which read as raised brows on every blink. */
-	const float bridge = P(27).y();
+	/* Brows against a reference that does not move with the eyes (MeasurementDefinitions), or the top of
+	 * the nose bridge (27), not the eye corners: dlib drags the eye corners down when the eyes close, which
+	 * read as raised brows on every blink. */
+	float bridge = P(27).y();
+	if (defs.browRigidReference) {
+		const auto &g = genericFace68();
+		const float k = defs.browNoseTipWeight;
+		bridge = k * P(30).y() + (g[27].y() - k * g[30].y());
+	}
+	const Eigen::Vector2f browRef(P(27).x(), bridge);
 	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
-	set(Measurement::BrowEyeL, defs.browDistance ? (browL - P(27)).norm() : browL.y() - bridge);
-	set(Measurement::BrowEyeR, defs.browDistance ? (browR - P(27)).norm() : browR.y() - bridge);
+	set(Measurement::BrowEyeL, defs.browDistance ? (browL - browRef).norm() : browL.y() - bridge);
+	set(Measurement::BrowEyeR, defs.browDistance ? (browR - browRef).norm() : browR.y() - bridge);
 	set(Measurement::BrowInnerL, P(22).y() - bridge);
 	set(Measurement::BrowInnerR, P(21).y() - bridge);
 	set(Measurement::BrowOuterL, P(26).y() - bridge);

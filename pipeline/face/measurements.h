@@ -16,12 +16,12 @@ enum class Measurement : int {
 	MouthOpen,   /* |p62 - p66|, inner lips */
 	MouthWidth,  /* |p48 - p54| */
 	LipOffsetX,  /* x(57) - x(51): lower lip sideways against the upper lip (jaw left/right) */
-	BrowEyeL,    /* |brow centroid 22-26 - p27|, the top of the nose bridge (legacy: the y difference) */
-	BrowEyeR,    /* |brow centroid 17-21 - p27| */
-	BrowInnerL,  /* y(22) - y(27) */
-	BrowInnerR,  /* y(21) - y(27) */
-	BrowOuterL,  /* y(26) - y(27) */
-	BrowOuterR,  /* y(17) - y(27) */
+	BrowEyeL,    /* |brow centroid 22-26 - B|, B: the brows' reference (MeasurementDefinitions; legacy: the y difference) */
+	BrowEyeR,    /* |brow centroid 17-21 - B| */
+	BrowInnerL,  /* y(22) - y(B) */
+	BrowInnerR,  /* y(21) - y(B) */
+	BrowOuterL,  /* y(26) - y(B) */
+	BrowOuterR,  /* y(17) - y(B) */
 	EyelidL,     /* y(mean of 43, 44) - y(28): upper lid above the nose bridge (legacy: mean(|p43 - p47|, |p44 - p46|)) */
 	EyelidR,     /* y(mean of 37, 38) - y(28) (legacy: mean(|p37 - p41|, |p38 - p40|)) */
 	NostrilL,    /* y(42) - y(35) */
@@ -65,6 +65,15 @@ inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNam
 struct MeasurementDefinitions {
 	bool upperLidFromBridge = true; /* false: the paper's lid opening |upper - lower| */
 	bool browDistance = true;       /* false: the brow centroid's height above p27 */
+	/*
+	 * The brows' reference height (session 5). p27 is what dlib drags down when the eyes close (2.6 mm with
+	 * both), so the brows are measured against browNoseTipWeight * y(p30) in the head frame instead, offset
+	 * to p27's height on the generic face so that the priors hold. The head frame alone lifts the upper face
+	 * when the jaw opens (the pose follows the jaw by ~1.2 mm) and dlib's nose tip rises more (1.7 mm): half
+	 * of the nose tip cancels most of both (docs/ACCURACY.md, "Brows"). false: p27, before session 5.
+	 */
+	bool browRigidReference = true;
+	float browNoseTipWeight = 0.5f;
 };
 
 /**

@@ -47,6 +47,12 @@ def candidates(r, ied):
     for side, (a, b) in (("L", (22, 26)), ("R", (17, 21))):
         for ref, v in (("p30", y(30)), ("p33", y(33)), ("nose", mean_y(30, 35)), ("head", 0.0)):
             out[f"bD{side}_{ref}"] = (mean_y(a, b) - v) / ied
+    # session 5: single brow points against references that do not move with the eyes, and the inner ends' gap
+    for side, (inner, outer) in (("L", (22, 26)), ("R", (21, 17))):
+        for ref, v in (("p27", y(27)), ("eyeC", 0.5 * (y(39) + y(42))), ("head", 0.0)):
+            out[f"bI{side}_{ref}"] = (y(inner) - v) / ied
+            out[f"bO{side}_{ref}"] = (y(outer) - v) / ied
+    out["bGap"] = (x(22) - x(21)) / ied
     return out
 
 
