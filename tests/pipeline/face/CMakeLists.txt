@@ -12,3 +12,6 @@ endif()
 facekiosk_add_benchmark(facekiosk-bench-face SOURCES bench_face_pipeline.cpp LIBS facekiosk_pipeline opencv_imgcodecs)
 # The accuracy floor on a 6 s synthetic scenario (ICT-FaceKit from ../shared; skips without it).
 facekiosk_add_test(test-face-accuracy SOURCES test_face_accuracy.cpp LIBS facekiosk_pipeline LABELS replay)
+# The brow refiner (session 5) on constructed images, and the brows' reference in the measurements.
+facekiosk_add_test(test-face-brow-refiner SOURCES test_brow_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
+	LABELS unit)

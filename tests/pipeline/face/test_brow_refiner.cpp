@@ -1,0 +1,197 @@
+/* The brow refiner on constructed images: a dark band on skin grey, moved and turned by known amounts. */
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/face/brow_refiner.h"
+#include "pipeline/face/generic_face.h"
+#include "pipeline/face/measurements.h"
+#include "tests/support/alloc_counter.h"
+
+using namespace facekiosk::pipeline;
+
+namespace {
+
+constexpr int kWidth = 200, kHeight = 160;
+constexpr float kSkin = 180.0f, kBrow = 70.0f;
+constexpr float kBandPx = 5.0f;   /* the band's height below its upper edge */
+constexpr float kBrowRowPx = 80.0f; /* dlib's brow points lie on this row (before turning) */
+const Eigen::Vector2f kCentre(100.0f, 90.0f);
+
+Eigen::Vector2f turn(const Eigen::Vector2f &p, float rollRad)
+{
+	const float c = std::cos(rollRad), s = std::sin(rollRad);
+	const Eigen::Vector2f d = p - kCentre;
+	return kCentre + Eigen::Vector2f(c * d.x() - s * d.y(), s * d.x() + c * d.y());
+}
+
+/* Landmarks of an upright face (inner eye distance 24 px), turned by rollRad about kCentre. */
+LandmarkPoints faceLandmarks(float rollRad)
+{
+	LandmarkPoints p;
+	for (auto &q : p)
+		q = kCentre;
+	p[36] = {60, 100};
+	p[39] = {88, 100};
+	p[42] = {112, 100};
+	p[45] = {140, 100};
+	for (int k = 0; k < 5; ++k) {
+		p[size_t(17 + k)] = {60.0f + 8.0f * float(k), kBrowRowPx};
+		p[size_t(22 + k)] = {108.0f + 8.0f * float(k), kBrowRowPx};
+	}
+	for (auto &q : p)
+		q = turn(q, rollRad);
+	return p;
+}
+
+/*
+ * Skin grey with the brows as dark bands whose upper edge lies edgeShiftPx below kBrowRowPx (upright), the
+ * whole picture turned by rollRad; each pixel is the mean of 8 x 8 sub-samples, so the edge is at sub-pixel.
+ * leftBrow = false leaves the subject's left brow (image right) out.
+ */
+std::vector<uint8_t> browImage(float edgeShiftPx, float rollRad, bool leftBrow = true, float noise = 0.0f)
+{
+	std::vector<uint8_t> img(size_t(kWidth) * kHeight);
+	std::mt19937 rng(7);
+	std::normal_distribution<float> n(0.0f, 1.0f);
+	constexpr int kSub = 8;
+	for (int v = 0; v < kHeight; ++v)
+		for (int u = 0; u < kWidth; ++u) {
+			float sum = 0.0f;
+			for (int a = 0; a < kSub; ++a)
+				for (int b = 0; b < kSub; ++b) {
+					const Eigen::Vector2f q(float(u) - 0.5f + (float(b) + 0.5f) / kSub,
+								float(v) - 0.5f + (float(a) + 0.5f) / kSub);
+					const Eigen::Vector2f up = turn(q, -rollRad); /* back to the upright face */
+					const float s = up.y() - (kBrowRowPx + edgeShiftPx);
+					const bool inX = (up.x() > 52.0f && up.x() < 96.0f) || (leftBrow && up.x() > 104.0f && up.x() < 148.0f);
+					sum += inX && s >= 0.0f && s < kBandPx ? kBrow : kSkin;
+				}
+			const float g = sum / float(kSub * kSub) + noise * n(rng);
+			img[size_t(v) * kWidth + u] = uint8_t(std::clamp(std::lround(g), 0l, 255l));
+		}
+	return img;
+}
+
+GrayView view(const std::vector<uint8_t> &img)
+{
+	return GrayView{img.data(), kWidth, kHeight, kWidth};
+}
+
+} /* namespace */
+
+TEST(BrowRefiner, FollowsTheBandToSubPixel)
+{
+	for (const float shift : {-3.6f, -2.25f, -0.7f, 0.0f, 0.4f, 1.3f, 3.1f}) {
+		const auto img = browImage(shift, 0.0f, true, 1.5f);
+		LandmarkPoints p = faceLandmarks(0.0f);
+		BrowRefiner refiner;
+		EXPECT_EQ(refiner.refine(view(img), &p), 10) << shift;
+		for (int i = 17; i <= 26; ++i) {
+			EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift, 0.2f) << "point " << i << ", band moved by " << shift;
+			EXPECT_FLOAT_EQ(p[size_t(i)].x(), faceLandmarks(0.0f)[size_t(i)].x()) << i;
+		}
+	}
+}
+
+TEST(BrowRefiner, SearchesAlongTheTurnedFaceAxis)
+{
+	const float roll = 20.0f * std::numbers::pi_v<float> / 180.0f;
+	const float shift = 1.8f;
+	const auto img = browImage(shift, roll);
+	LandmarkPoints p = faceLandmarks(roll);
+	const LandmarkPoints dlib = p;
+	BrowRefiner refiner;
+	EXPECT_EQ(refiner.refine(view(img), &p), 10);
+	const Eigen::Vector2f down = turn(kCentre + Eigen::Vector2f(0, 1), roll) - kCentre;
+	for (int i = 17; i <= 26; ++i) {
+		const Eigen::Vector2f d = p[size_t(i)] - dlib[size_t(i)];
+		EXPECT_NEAR(d.dot(down), shift, 0.2f) << i;
+		EXPECT_NEAR(d.norm(), std::fabs(shift), 0.2f) << i; /* along the face's axis, not the image's */
+	}
+}
+
+TEST(BrowRefiner, NoBandKeepsDlibsPoints)
+{
+	const std::vector<uint8_t> img = browImage(0.0f, 0.0f, false, 2.0f);
+	/* Plain skin, and a face with only its right brow (image left): no band, no move. */
+	const std::vector<uint8_t> skin(size_t(kWidth) * kHeight, uint8_t(kSkin));
+	for (const std::vector<uint8_t> *image : {&skin, &img}) {
+		LandmarkPoints p = faceLandmarks(0.0f);
+		const LandmarkPoints dlib = p;
+		BrowRefiner refiner;
+		const int moved = refiner.refine(view(*image), &p);
+		for (int i = 22; i <= 26; ++i)
+			EXPECT_EQ(p[size_t(i)], dlib[size_t(i)]) << "left brow point " << i;
+		if (image == &skin) {
+			EXPECT_EQ(moved, 0);
+			EXPECT_EQ(p, dlib);
+		} else {
+			EXPECT_EQ(moved, 5); /* the right brow is there */
+		}
+	}
+}
+
+TEST(BrowRefiner, DisabledOrDegenerateEyesChangeNothing)
+{
+	const auto img = browImage(2.0f, 0.0f);
+	LandmarkPoints p = faceLandmarks(0.0f);
+	const LandmarkPoints dlib = p;
+	BrowRefinerOptions off;
+	off.enabled = false;
+	EXPECT_EQ(BrowRefiner(off).refine(view(img), &p), 0);
+	EXPECT_EQ(p, dlib);
+	for (auto &q : p)
+		q = kCentre; /* every point at one place: no eye line */
+	const LandmarkPoints collapsed = p;
+	EXPECT_EQ(BrowRefiner().refine(view(img), &p), 0);
+	EXPECT_EQ(p, collapsed);
+}
+
+TEST(BrowRefiner, AllocatesNothing)
+{
+	const auto img = browImage(1.0f, 0.1f, true, 1.0f);
+	BrowRefiner refiner;
+	LandmarkPoints p = faceLandmarks(0.1f);
+	facekiosk::test::AllocCounter counter;
+	int moved = 0;
+	for (int k = 0; k < 100; ++k) {
+		LandmarkPoints q = p;
+		moved += refiner.refine(view(img), &q);
+	}
+	EXPECT_EQ(counter.count(), 0u);
+	EXPECT_EQ(moved, 1000);
+}
+
+TEST(BrowMeasurements, RigidReferenceIgnoresTheBridgeAndFollowsTheBrow)
+{
+	Landmarks lm;
+	for (int i = 0; i < kLandmarkCount; ++i)
+		lm.headM[size_t(i)] = genericFace68()[size_t(i)];
+	const float ied = innerEyeDistanceM(lm);
+	Measurements rest, bridgeDown, browUp;
+	MeasurementDefinitions rigid, legacy;
+	legacy.browRigidReference = false;
+	ASSERT_TRUE(computeMeasurements(lm, &rest, 0.0f, rigid));
+	/* The generic face reads the same against either reference (the priors hold). */
+	Measurements restLegacy;
+	ASSERT_TRUE(computeMeasurements(lm, &restLegacy, 0.0f, legacy));
+	EXPECT_NEAR(rest[size_t(Measurement::BrowInnerL)], restLegacy[size_t(Measurement::BrowInnerL)], 1e-5f);
+	EXPECT_NEAR(rest[size_t(Measurement::BrowEyeR)], restLegacy[size_t(Measurement::BrowEyeR)], 1e-5f);
+	/* dlib drags p27 down when the eyes close: the rigid reference does not see it, p27 does. */
+	Landmarks closed = lm;
+	closed.headM[27].y() -= 0.0026f;
+	ASSERT_TRUE(computeMeasurements(closed, &bridgeDown, 0.0f, rigid));
+	EXPECT_NEAR(bridgeDown[size_t(Measurement::BrowInnerL)], rest[size_t(Measurement::BrowInnerL)], 1e-5f);
+	ASSERT_TRUE(computeMeasurements(closed, &bridgeDown, 0.0f, legacy));
+	EXPECT_NEAR(bridgeDown[size_t(Measurement::BrowInnerL)] - rest[size_t(Measurement::BrowInnerL)], 0.0026f / ied, 1e-4f);
+	/* A raised inner brow reads as its rise. */
+	Landmarks raised = lm;
+	raised.headM[22].y() += 0.003f;
+	ASSERT_TRUE(computeMeasurements(raised, &browUp, 0.0f, rigid));
+	EXPECT_NEAR(browUp[size_t(Measurement::BrowInnerL)] - rest[size_t(Measurement::BrowInnerL)], 0.003f / ied, 1e-4f);
+	EXPECT_NEAR(browUp[size_t(Measurement::BrowInnerR)], rest[size_t(Measurement::BrowInnerR)], 1e-5f);
+}
