@@ -64,8 +64,10 @@ std::vector<ControlTemplate> authoredTemplates()
 	t.push_back(shape("cheekPuff_L", {{11, 0.020f, 0, 0.010f}, {12, 0.030f, 0, 0.015f}, {13, 0.030f, 0.005f, 0.010f},
 					  {14, 0.015f, 0, 0}, {54, 0.008f, 0, 0.010f}, {64, 0.008f, 0, 0.010f},
 					  {53, 0, 0, 0.008f}, {55, 0, 0, 0.008f}}));
-	t.push_back(shape("cheekSquint_L", {{46, 0, 0.012f, 0}, {47, 0, 0.010f, 0}, {45, 0, 0.006f, 0}, {14, 0, 0.012f, 0.004f},
-					    {15, 0, 0.010f, 0}, {13, 0, 0.008f, 0.004f}}));
+	/* The cheek pushed up and forward (it bunches under the eye) and the lids narrowed a little. */
+	t.push_back(shape("cheekSquint_L", {{46, 0, 0.016f, 0.003f}, {47, 0, 0.014f, 0.003f}, {45, 0, 0.008f, 0}, {43, 0, -0.004f, 0},
+					    {44, 0, -0.004f, 0}, {14, 0.004f, 0.016f, 0.010f}, {15, 0, 0.012f, 0.004f},
+					    {13, 0.004f, 0.014f, 0.010f}}));
 	{
 		/* The upper lid travels most of the way to the lower one and slides forward over the eyeball. */
 		ControlTemplate b{"eyeBlink_L", {}};
@@ -138,11 +140,12 @@ std::vector<ControlTemplate> authoredTemplates()
 	/* The corner pulled out, up and back, the lips near it following less, the middle of the lower lip
 	 * held (a smile reads by the corners rising above the middle), the lips parting a little over the
 	 * upper teeth, the cheek and the lower lid lifted. */
-	t.push_back(shape("mouthSmile_L", {{54, 0.092f, 0.100f, -0.040f}, {64, 0.082f, 0.090f, -0.034f}, {53, 0.042f, 0.058f, -0.014f},
-					   {55, 0.042f, 0.056f, -0.014f}, {63, 0.036f, 0.058f, -0.012f}, {65, 0.036f, 0.044f, -0.012f},
-					   {52, 0.014f, 0.020f, 0}, {56, 0.014f, 0.012f, 0}, {62, 0.002f, 0.016f, 0}, {66, 0.002f, -0.012f, 0},
-					   {12, 0.012f, 0.026f, 0.004f}, {13, 0.010f, 0.022f, 0.004f}, {46, 0, 0.008f, 0}, {47, 0, 0.008f, 0},
-					   {35, 0.005f, 0.008f, 0}}));
+	t.push_back(shape("mouthSmile_L", {{54, 0.070f, 0.110f, -0.075f}, {64, 0.062f, 0.100f, -0.065f}, {53, 0.030f, 0.056f, -0.030f},
+					   {55, 0.028f, 0.036f, -0.028f}, {63, 0.026f, 0.044f, -0.026f}, {65, 0.024f, 0.008f, -0.026f},
+					   {52, 0.010f, 0.020f, -0.006f}, {51, 0, 0.008f, 0}, {50, -0.004f, 0.006f, 0}, {56, 0.008f, 0, 0},
+					   {62, 0.002f, 0.012f, 0}, {66, 0, -0.010f, 0},
+					   {12, 0.010f, 0.030f, 0.012f}, {13, 0.008f, 0.028f, 0.014f}, {14, 0.004f, 0.018f, 0.008f},
+					   {46, 0, 0.010f, 0.002f}, {47, 0, 0.010f, 0.002f}, {35, 0.006f, 0.010f, 0}}));
 	t.push_back(shape("mouthStretch_L", {{54, 0.040f, -0.020f, -0.012f}, {64, 0.035f, -0.018f, -0.010f}, {55, 0.015f, -0.025f, 0},
 					     {65, 0.012f, -0.020f, 0}, {53, 0.012f, -0.004f, 0}, {10, 0, -0.010f, 0}, {11, 0, -0.010f, 0}}));
 	t.push_back(shape("mouthUpperUp_L", {{52, 0, 0.030f, 0.006f}, {53, 0, 0.022f, 0.004f}, {63, 0, 0.030f, 0.004f}, {62, 0, 0.012f, 0},

@@ -169,17 +169,24 @@ double HeadBuilder::faceRelief(double x, double y) const
 {
 	const double ax = std::fabs(x), ns = s_.noseScale, ls = s_.lipScale, ym = mouthY_;
 	double dz = 0;
-	dz -= 0.0075 * gauss(ax, y, eyeX_, eyeY_ + 0.001, 0.016 * s_.eyeScale, 0.012 * s_.eyeScale); /* sockets */
-	dz += 0.0045 * gauss(ax, y, 0.030, 0.025, 0.024, 0.008);  /* brow ridge */
+	/* Brow ridge, sockets and cheekbones scale together (reliefDepth): with session 4's depths the
+	 * eye sat on a flat plane in profile. */
+	const double rd = s_.reliefDepth;
+	/* The sockets fall off faster towards the nose for ada: deep and wide, they hollowed the
+	 * bridge's sides (a pinched bridge). */
+	const double socketInner = ax < eyeX_ ? 1.0 - 0.3 * (rd - 1.0) / 0.4 : 1.0;
+	dz -= 0.0075 * rd * gauss(ax, y, eyeX_, eyeY_ + 0.001, 0.016 * s_.eyeScale * socketInner, 0.012 * s_.eyeScale); /* sockets */
+	dz += 0.0045 * rd * gauss(ax, y, 0.030, 0.025, 0.024, 0.008);  /* brow ridge */
 	dz += 0.0020 * gauss(x, y, 0.0, 0.020, 0.012, 0.012);     /* glabella */
 	/* Nose: a ridge from the bridge growing to the tip, wings either side, dropping under the tip. */
 	double along = smoothstep(0.010, -0.033, y);
 	double ridge = (0.0040 + 0.0150 * along * along) * (1 - smoothstep(-0.034, -0.044, y)) * smoothstep(0.030, 0.006, y);
-	double width = 0.0042 + 0.0030 * along;
+	/* Wider at the bridge for ada (noseBridgeWidth): a narrow ridge read as pinched. */
+	double width = 0.0042 * s_.noseBridgeWidth * (1 - along) + 0.0072 * along;
 	dz += ns * ridge * std::exp(-0.5 * (x * x) / (width * width));
 	dz += ns * 0.0050 * gauss(x, y, 0, -0.032, 0.0060, 0.0050);  /* tip */
 	dz += ns * 0.0060 * gauss(ax, y, 0.0120, -0.039, 0.0042, 0.0042); /* alae */
-	dz += 0.0050 * gauss(ax, y, 0.044, -0.020, 0.013, 0.014); /* cheekbones */
+	dz += 0.0050 * rd * gauss(ax, y, 0.045, -0.019, 0.014, 0.012); /* cheekbones */
 	dz -= 0.0020 * gauss(ax, y, 0.030, -0.050, 0.008, 0.012); /* nasolabial hollow */
 	dz += 0.0045 * gauss(x, y, 0, ym, 0.030, 0.020);           /* muzzle */
 	dz += ls * 0.0040 * gauss(x, y, 0, ym + 0.0048, 0.019 * ls, 0.0042); /* upper lip */
@@ -187,7 +194,7 @@ double HeadBuilder::faceRelief(double x, double y) const
 	dz += ls * 0.0048 * gauss(x, y, 0, ym - 0.0058, 0.016 * ls, 0.0046); /* lower lip */
 	dz -= 0.0012 * gauss(x, y, 0, ym, 0.022 * ls, 0.0009);                 /* lip line */
 	dz -= 0.0025 * gauss(x, y, 0, ym - 0.0165, 0.015, 0.0040);             /* mentolabial sulcus */
-	dz += 0.0065 * gauss(x, y, 0, -0.099, 0.016, 0.011);                   /* chin */
+	dz += 0.0065 * gauss(x, y, 0, -0.099, 0.016 * s_.chinWidth, 0.011);    /* chin */
 	return dz;
 }
 
@@ -215,11 +222,16 @@ void HeadBuilder::buildSkin()
 			double x = hw * std::copysign(std::pow(std::fabs(sphi), ex), sphi);
 			/* Front and back depths blend across the sides: switching at cphi = 0 left a crease
 			 * (a kink in the surface) from the temples past the ears to the jaw. */
-			const double depth = p.back + (p.front - p.back) * smoothstep(-0.45, 0.45, cphi);
+			/* A forehead that slopes back above the brows, and a shorter back of the skull: in
+			 * profile, a vertical forehead and the hair's large back read as a helmet. */
+			const double front = p.front - s_.foreheadSetbackM * smoothstep(0.020, 0.085, p.y);
+			/* The nape curves in under the occiput (for ada, backDepthScale < 1). */
+			const double back = p.back * s_.backDepthScale * (1 - 2.5 * (1 - s_.backDepthScale) * smoothstep(0.0, -0.08, p.y));
+			const double depth = back + (front - back) * smoothstep(-0.45, 0.45, cphi);
 			double z = depth * std::copysign(std::pow(std::fabs(cphi), ex), cphi) - 0.004;
-			double front = smoothstep(-0.15, 0.65, cphi);
+			double facing = smoothstep(-0.15, 0.65, cphi);
 			V3 v{x * sc, p.y * sc, z * sc};
-			v[2] += front * faceRelief(v[0], v[1]);
+			v[2] += facing * faceRelief(v[0], v[1]);
 			/* Ears: a low, soft bump on each side, behind the jaw line. A taller, sharper ridge
 			 * reached forward onto the cheek and showed as a crease in three-quarter views. */
 			double side = smoothstep(0.80, 0.97, std::fabs(sphi));
@@ -353,8 +365,13 @@ void HeadBuilder::colourSkin()
 			const double ns = s_.noseScale;
 			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns, -0.0418, 0.0026 * ns, 0.0015));
 			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455, 0.009 * ns, 0.0022));
-			col = mixRgb(col, shade, 0.16 * gauss(ax, y, 0.0105 * ns, -0.022, 0.0035, 0.010));
+			col = mixRgb(col, shade, 0.16 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
 			col = mixRgb(col, shade, 0.22 * gauss(ax, y, eyeX_, eyeY_ + 0.0095 * s_.eyeScale, 0.011 * s_.eyeScale, 0.0022));
+			/* The orbit, under the brow ridge and at the inner corner, where a socket lies in shadow
+			 * (the eye read as sitting on a flat plane). */
+			const double orbit = 0.12 * (s_.reliefDepth - 1) / 0.4;
+			col = mixRgb(col, shade, orbit * gauss(ax, y, eyeX_ - 0.002, eyeY_ + 0.006 * s_.eyeScale, 0.015 * s_.eyeScale, 0.007));
+			col = mixRgb(col, shade, orbit * gauss(ax, y, eyeX_ - 0.015 * s_.eyeScale, eyeY_ + 0.002, 0.004, 0.006));
 			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, mouthY_ - 0.0150, 0.011, 0.0028));
 			col = mixRgb(col, shade, 0.45 * smoothstep(150.0, 172.0, theta_[r])); /* under the jaw */
 			/* Lips: between a cupid's-bow upper border and a round lower border. */
@@ -373,7 +390,9 @@ void HeadBuilder::colourSkin()
 			if (t > -0.1 && t < 1.1 && p[2] > 0) {
 				double yb = 0.0215 * s_.eyeScale + 0.0055 * std::sin(kPi * std::clamp(t * 0.95, 0.0, 1.0)) - 0.002 * t;
 				double th = 0.0032 * s_.browThickness * (1.15 - 0.65 * t);
-				double in = smoothstep(th, th * 0.55, std::fabs(y - yb)) * smoothstep(-0.1, 0.05, t) * smoothstep(1.1, 0.9, t);
+				/* A soft edge over about a ring: pip's brows sit above the dense rings, where a
+				 * crisper edge showed the rings as steps. */
+				double in = smoothstep(th * 1.1, th * 0.35, std::fabs(y - yb)) * smoothstep(-0.1, 0.05, t) * smoothstep(1.1, 0.9, t);
 				in *= 0.85 + 0.15 * hash01(r, c);
 				if (in > 0.5)
 					m = Material::Brow;
@@ -387,7 +406,9 @@ void HeadBuilder::colourSkin()
 			 * hairline read as a cap. */
 			const double sweep = phi_[c] > 0 ? s_.fringeDropM * s_.headScale : 0.0;
 			auto lineAt = [&](double ap) {
-				double bottom = hb - 0.008 * (1 - smoothstep(1.3, 2.4, ap)); /* longer in front */
+				/* Longer in front; for ada shorter at the nape (a graduated bob: a level edge all
+				 * round read as a helmet in profile). */
+				double bottom = hb - 0.008 * (1 - smoothstep(1.3, 2.4, ap)) + s_.napeRiseM * smoothstep(2.0, 3.0, ap);
 				double temple = hl - (hl - 0.030 * s_.headScale) * smoothstep(0.40, 1.00, ap) -
 						sweep * smoothstep(0.05, 0.45, ap) * (1 - smoothstep(0.75, 1.05, ap));
 				return temple + (bottom - temple) * smoothstep(0.95, 1.25, ap);
@@ -420,7 +441,11 @@ void HeadBuilder::colourSkin()
 				/* Out from the head's centre, horizontally below eye level: the bob hangs. */
 				V3 dir{q[0], q[1] > 0.01 ? q[1] - 0.01 : 0.15 * (q[1] - 0.01), q[2]};
 				double len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-				double thick = s_.hairVolumeM * (1 + s_.hairFlare * smoothstep(0.02, hb, y));
+				/* Less flare at the back: a full bell behind the ears read as a helmet in profile. */
+				const double flare = s_.hairFlare * (1 - 0.6 * smoothstep(1.9, 2.9, aphi));
+				/* A graduated bob (napeRiseM > 0) also lies closer to the nape towards its edge. */
+				const double taper = std::min(0.6, 25.0 * s_.napeRiseM) * smoothstep(1.9, 2.9, aphi) * smoothstep(-0.01, hb, y);
+				double thick = s_.hairVolumeM * (1 + flare * smoothstep(0.02, hb, y)) * (1 - taper);
 				double push = thick * volume * volume / std::max(len, 1e-6);
 				for (int i = 0; i < 3; ++i)
 					q[i] += dir[i] * push;
@@ -612,7 +637,10 @@ void HeadBuilder::buildTeeth(bool upper)
 			x = static_cast<float>(x * shade);
 		for (int k = 0; k < 4; ++k) {
 			double rr = radius - ((k == 2 || k == 3) ? thick : 0.0);
-			double y = (k == 0 || k == 3) ? (upper ? yTop : yBottom) : (upper ? yBottom : yTop);
+			/* The upper teeth's edge curves up towards the back (the smile arc): a straight edge
+			 * across a smiling mouth read as a grimace. */
+			const double arc = upper ? 0.0035 * (psi / span) * (psi / span) : 0.0;
+			double y = (k == 0 || k == 3) ? (upper ? yTop : yBottom) : (upper ? yBottom + arc : yTop);
 			add({rr * std::sin(psi), y, zFront - radius + rr * std::cos(psi)}, col, Material::Teeth);
 		}
 	}
@@ -642,9 +670,13 @@ void HeadBuilder::buildNeck()
 		double y = (-0.045 - 0.130 * r / rings) * sc;
 		double flare = 1.0 + 0.45 * smoothstep(-0.14 * sc, -0.175 * sc, y);
 		double dark = 0.75 * (1 - smoothstep(-0.105 * sc, -0.150 * sc, y));
+		/* Tilted: the neck leans forward into the head (further back at the bottom), so in
+		 * profile the throat meets the underside of the jaw at an angle (a vertical cylinder
+		 * read as a post). */
+		const double zc = (-0.022 + s_.neckTilt * (y / sc + 0.105)) * sc;
 		for (int k = 0; k < seg; ++k) {
 			double a = 2 * kPi * k / seg;
-			add({halfW * flare * std::sin(a), y, -0.022 * sc + halfD * (1 + 0.15 * (flare - 1)) * std::cos(a)},
+			add({halfW * flare * std::sin(a), y, zc + halfD * (1 + 0.15 * (flare - 1)) * std::cos(a)},
 			    mixRgb(s_.skinRgb, shadow, dark), Material::Skin);
 		}
 	}
@@ -871,6 +903,13 @@ HeadStyle stylisedHeadStyle()
 	s.neckWidth = 0.66f;
 	s.fringeDropM = 0.0f;
 	s.mouthCornerLiftM = 0.0022f;
+	s.reliefDepth = 1.0f;
+	s.noseBridgeWidth = 1.0f;
+	s.foreheadSetbackM = 0.0f;
+	s.backDepthScale = 1.0f;
+	s.neckTilt = 0.0f;
+	s.chinWidth = 1.0f;
+	s.napeRiseM = 0.0f;
 	s.skinRgb = {0.75f, 0.52f, 0.40f};
 	s.cheekRgb = {0.85f, 0.36f, 0.32f};
 	s.lipRgb = {0.62f, 0.16f, 0.20f};
