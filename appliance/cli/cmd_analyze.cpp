@@ -440,6 +440,10 @@ int analyze(int argc, char **argv)
 		       "brow refinement: a point this far from its brow's median shift takes the median (inner eye distances)");
 	app.add_flag("!--brow-ends-own-edge", options.brows.endsFollowNeighbour,
 		     "brow refinement: the brows' outer ends look for their own edge (the default: they take their neighbour's shift)");
+	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
+		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
+	app.add_option("--brow-min-ied-px", options.brows.minIedPx,
+		       "brow refinement: faces with a smaller inner eye distance (pixels) keep dlib's brows (0: any size)");
 	app.add_option("--brow-min-points", options.brows.minPointsPerBrow,
 		       "brow refinement: fewer of a brow's 5 points on an edge keep dlib's brow");
 	try {

@@ -57,7 +57,7 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 	LandmarkPoints &p = *points;
 	const float ied = (p[42] - p[39]).norm();
 	Eigen::Vector2f across = p[45] - p[36];
-	if (!(ied > 2.0f) || !(across.norm() > 2.0f))
+	if (!(ied > std::max(2.0f, options_.minIedPx)) || !(across.norm() > 2.0f))
 		return 0;
 	across.normalize();
 	/* Image y points down: the face's up is the eye line turned a quarter anticlockwise on screen. */
@@ -86,7 +86,7 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 		float position;
 		found[size_t(i - kFirst)] = findEdge(profile, span, &position);
 		if (found[size_t(i - kFirst)])
-			shiftsPx_[size_t(i - kFirst)] = position * step;
+			shiftsPx_[size_t(i - kFirst)] = position * step - options_.edgeOffsetIed * ied;
 	}
 	int moved = 0;
 	for (int first = 0; first < kCount; first += kCount / 2) {

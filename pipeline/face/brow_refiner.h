@@ -13,7 +13,7 @@ namespace facekiosk::pipeline {
 struct BrowRefinerOptions {
 	bool enabled = true;
 	float searchIed = 0.25f;    /* half-length of the profile along the face's vertical axis, around dlib's point */
-	float stripIed = 0.06f;     /* half-width of the strip averaged across the profile (along the eye line) */
+	float stripIed = 0.1f;      /* half-width of the strip averaged across the profile (along the eye line) */
 	float edgeIed = 0.05f;      /* half-span of the difference that measures the edge (smooths the Bayer noise) */
 	float minContrast = 6.0f;   /* grey levels between the skin above and the brow below: less keeps dlib's point */
 	/* A point whose edge lies farther than this from its brow's median shift (or has none) takes the median
@@ -24,6 +24,10 @@ struct BrowRefinerOptions {
 	/* The brow's outer ends (17, 26) take their neighbour's shift: half the strip there lies past the
 	 * brow's tail, where the edge found is another one (p26 jumped by 3.5 mm on expressions.json). */
 	bool endsFollowNeighbour = true;
+	/* The refined point is placed this far below the edge: where dlib puts the brow points on average
+	 * (2 mm below the renders' band edge), so the brow measurements keep their priors. */
+	float edgeOffsetIed = 0.06f;
+	float minIedPx = 0.0f; /* faces with a smaller inner eye distance (pixels) keep dlib's brows (0: any size) */
 };
 
 /**

@@ -154,6 +154,28 @@ void BM_LandmarkFitDlib(benchmark::State &state)
 	}
 }
 
+/* The brow refinement after the fit (session 5): lenna's fitted points, refined from dlib's each time. */
+void BM_BrowRefine(benchmark::State &state)
+{
+	FitInput in;
+	const auto det = fitInput(state, &in);
+	if (!det)
+		return;
+	LandmarkPoints fitted, pts;
+	if (!det->fit(in.view, in.box, &fitted)) {
+		state.SkipWithError("no fit");
+		return;
+	}
+	BrowRefiner refiner;
+	int moved = 0;
+	for (auto _ : state) {
+		pts = fitted;
+		benchmark::DoNotOptimize(moved = refiner.refine(in.view, &pts));
+		benchmark::DoNotOptimize(pts);
+	}
+	state.counters["moved"] = moved;
+}
+
 /* What a loss costs: HOG in the head region (1.3x the face box), face about 110 px. */
 void BM_DetectInHeadRegion(benchmark::State &state)
 {
@@ -176,6 +198,7 @@ BENCHMARK(BM_FacePipeline)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRe
 BENCHMARK(BM_FacePipelineRgbOnly)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LandmarkFitOurs)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LandmarkFitDlib)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BrowRefine)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DetectInHeadRegion)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char **argv)
