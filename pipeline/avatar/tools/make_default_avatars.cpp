@@ -20,7 +20,8 @@ int main(int argc, char **argv)
 		std::filesystem::path p = out / (name + ".fkavatar");
 		if (facekiosk::pipeline::writeAvatarPackage(p, *a) < 0)
 			return 1;
-		std::printf("%s: %zu vertices, %zu blendshapes\n", p.c_str(), a->mesh.positions.size(), a->shapes.size());
+		std::printf("%s: %zu vertices, %zu triangles, %zu blendshapes\n", p.c_str(), a->mesh.positions.size(),
+			    a->mesh.triangles.size(), a->shapes.size());
 	}
 	return 0;
 }
