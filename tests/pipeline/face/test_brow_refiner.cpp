@@ -81,6 +81,14 @@ GrayView view(const std::vector<uint8_t> &img)
 	return GrayView{img.data(), kWidth, kHeight, kWidth};
 }
 
+/* The point on the edge itself (the default places it dlib's mean offset below, tested apart). */
+BrowRefinerOptions onEdge()
+{
+	BrowRefinerOptions o;
+	o.edgeOffsetIed = 0.0f;
+	return o;
+}
+
 } /* namespace */
 
 TEST(BrowRefiner, FollowsTheBandToSubPixel)
@@ -88,7 +96,7 @@ TEST(BrowRefiner, FollowsTheBandToSubPixel)
 	for (const float shift : {-3.6f, -2.25f, -0.7f, 0.0f, 0.4f, 1.3f, 3.1f}) {
 		const auto img = browImage(shift, 0.0f, true, 1.5f);
 		LandmarkPoints p = faceLandmarks(0.0f);
-		BrowRefiner refiner;
+		BrowRefiner refiner(onEdge());
 		EXPECT_EQ(refiner.refine(view(img), &p), 10) << shift;
 		for (int i = 17; i <= 26; ++i) {
 			EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift, 0.2f) << "point " << i << ", band moved by " << shift;
@@ -104,7 +112,7 @@ TEST(BrowRefiner, SearchesAlongTheTurnedFaceAxis)
 	const auto img = browImage(shift, roll);
 	LandmarkPoints p = faceLandmarks(roll);
 	const LandmarkPoints dlib = p;
-	BrowRefiner refiner;
+	BrowRefiner refiner(onEdge());
 	EXPECT_EQ(refiner.refine(view(img), &p), 10);
 	const Eigen::Vector2f down = turn(kCentre + Eigen::Vector2f(0, 1), roll) - kCentre;
 	for (int i = 17; i <= 26; ++i) {
@@ -112,6 +120,19 @@ TEST(BrowRefiner, SearchesAlongTheTurnedFaceAxis)
 		EXPECT_NEAR(d.dot(down), shift, 0.2f) << i;
 		EXPECT_NEAR(d.norm(), std::fabs(shift), 0.2f) << i; /* along the face's axis, not the image's */
 	}
+}
+
+TEST(BrowRefiner, PlacesThePointTheOffsetBelowTheEdge)
+{
+	const float shift = -1.2f;
+	const auto img = browImage(shift, 0.0f);
+	LandmarkPoints p = faceLandmarks(0.0f);
+	BrowRefinerOptions o;
+	o.edgeOffsetIed = 0.06f;
+	EXPECT_EQ(BrowRefiner(o).refine(view(img), &p), 10);
+	const float iedPx = (p[42] - p[39]).norm();
+	for (int i = 17; i <= 26; ++i)
+		EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift + 0.06f * iedPx, 0.2f) << i;
 }
 
 TEST(BrowRefiner, NoBandKeepsDlibsPoints)
