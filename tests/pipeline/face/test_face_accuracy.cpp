@@ -158,11 +158,11 @@ ScenarioRun runScenario(const char *json, double scoreFromS, const FacePipelineO
 
 TEST(FaceAccuracy, ShortSyntheticScenarioMeetsTheFloor)
 {
-	/* The channels the full scenarios meet r >= 0.9 on (docs/ACCURACY.md); the brows are not asserted: in a
-	 * 6 s scenario their ranges are still the prior's. */
+	/* The channels the full scenarios meet r >= 0.9 on (docs/ACCURACY.md). browInnerUp since session 5's
+	 * brow refinement and rigid brow reference (r 0.97 / 0.97 here, 0.69 / 0.78 without them). */
 	const ScenarioRun r = runScenario(kScenario, kScoreFromS, FacePipelineOptions{},
 			  {Channel("jawOpen"), Channel("eyeBlink_L"), Channel("eyeBlink_R"), Channel("mouthSmile_L"),
-			   Channel("mouthSmile_R")});
+			   Channel("mouthSmile_R"), Channel("browInnerUp_L"), Channel("browInnerUp_R")});
 	ASSERT_GT(r.scored, 0);
 	EXPECT_GE(r.found, r.scored - 2) << "the person is tracked in (almost) every scored frame";
 	for (const Channel &c : r.channels) {
