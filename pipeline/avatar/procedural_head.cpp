@@ -369,6 +369,11 @@ void HeadBuilder::colourSkin()
 			col = mixRgb(col, shade, 0.22 * gauss(ax, y, eyeX_, eyeY_ + 0.0095 * s_.eyeScale, 0.011 * s_.eyeScale, 0.0022));
 			/* The orbit, under the brow ridge and at the inner corner, where a socket lies in shadow
 			 * (the eye read as sitting on a flat plane). */
+			/* Under the lower lid, a little lighter: the lid's fold over the eyeball shades a
+			 * crescent there that read as tired eyes (most on pip's large eyes). */
+			const double es = s_.eyeScale;
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.85f, 0.75f}, 0.25),
+				     0.45 * gauss(ax, y, eyeX_, eyeY_ - 0.0135 * es, 0.012 * es, 0.0035 * es));
 			const double orbit = 0.12 * (s_.reliefDepth - 1) / 0.4;
 			col = mixRgb(col, shade, orbit * gauss(ax, y, eyeX_ - 0.002, eyeY_ + 0.006 * s_.eyeScale, 0.015 * s_.eyeScale, 0.007));
 			col = mixRgb(col, shade, orbit * gauss(ax, y, eyeX_ - 0.015 * s_.eyeScale, eyeY_ + 0.002, 0.004, 0.006));
