@@ -22,7 +22,8 @@ struct BrowRefinerOptions {
 	float maxDeviationIed = 0.2f;
 	int minPointsPerBrow = 3;
 	/* The brow's outer ends (17, 26) take their neighbour's shift: half the strip there lies past the
-	 * brow's tail, where the edge found is another one (p26 jumped by 3.5 mm on expressions.json). */
+	 * brow's tail, where the edge found may be another one (p26 jumped by 3.5 mm on expressions.json with
+	 * a narrower strip and no offset). */
 	bool endsFollowNeighbour = true;
 	/* The refined point is placed this far below the edge: where dlib puts the brow points on average
 	 * (2 mm below the renders' band edge), so the brow measurements keep their priors. */
