@@ -135,6 +135,20 @@ TEST(BrowRefiner, PlacesThePointTheOffsetBelowTheEdge)
 		EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift + 0.06f * iedPx, 0.2f) << i;
 }
 
+TEST(BrowRefiner, HairAboveTheBrowIsNotTheBrow)
+{
+	/* A dark fringe down to 4.5 px above the brow: its lower edge is dark above, skin below (the other sign). */
+	const float shift = 0.8f;
+	std::vector<uint8_t> img = browImage(shift, 0.0f, true, 1.0f);
+	for (int v = 0; v < int(kBrowRowPx + shift - 4.5f); ++v)
+		for (int u = 0; u < kWidth; ++u)
+			img[size_t(v) * kWidth + u] = 40;
+	LandmarkPoints p = faceLandmarks(0.0f);
+	EXPECT_EQ(BrowRefiner(onEdge()).refine(view(img), &p), 10);
+	for (int i = 17; i <= 26; ++i)
+		EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift, 0.2f) << i;
+}
+
 TEST(BrowRefiner, NoBandKeepsDlibsPoints)
 {
 	const std::vector<uint8_t> img = browImage(0.0f, 0.0f, false, 2.0f);
