@@ -119,6 +119,8 @@ private:
 	void tri(uint32_t a, uint32_t b, uint32_t c, Material m);
 	uint32_t grid(int ring, int col) const { return gridBase_ + ring * columns_ + ((col % columns_) + columns_) % columns_; }
 	double faceRelief(double x, double y) const;
+	double upperLipY(double x) const;
+	double lowerLipY(double x) const;
 	void buildSkin();
 	void openEyes();
 	void colourSkin();
@@ -180,14 +182,18 @@ double HeadBuilder::faceRelief(double x, double y) const
 	dz += 0.0020 * gauss(x, y, 0.0, 0.020, 0.012, 0.012);     /* glabella */
 	/* Nose: a ridge from the bridge growing to the tip, wings either side, dropping under the tip. */
 	double along = smoothstep(0.010, -0.033, y);
-	double ridge = (0.0040 + 0.0150 * along * along) * (1 - smoothstep(-0.034, -0.044, y)) * smoothstep(0.030, 0.006, y);
+	double ridge = (0.0040 + 0.0150 * s_.noseTipScale * along * along) * (1 - smoothstep(-0.034, -0.044, y)) * smoothstep(0.030, 0.006, y);
 	/* Wider at the bridge for ada (noseBridgeWidth): a narrow ridge read as pinched. */
 	double width = 0.0042 * s_.noseBridgeWidth * (1 - along) + 0.0072 * along;
 	dz += ns * ridge * std::exp(-0.5 * (x * x) / (width * width));
-	dz += ns * 0.0050 * gauss(x, y, 0, -0.032, 0.0060, 0.0050);  /* tip */
+	/* A shorter nose (noseTipScale < 1) gets a rounder tip: a narrow one read as pointed. */
+	const double round = 1 + 0.6 * (1 - s_.noseTipScale);
+	dz += ns * 0.0050 * gauss(x, y, 0, -0.032, 0.0060 * round, 0.0050 * round);  /* tip */
 	dz += ns * 0.0060 * gauss(ax, y, 0.0120, -0.039, 0.0042, 0.0042); /* alae */
 	dz += 0.0050 * rd * gauss(ax, y, 0.045, -0.019, 0.014, 0.012); /* cheekbones */
 	dz -= 0.0020 * gauss(ax, y, 0.030, -0.050, 0.008, 0.012); /* nasolabial hollow */
+	/* Under the cheekbone a shallow hollow, so the cheek's silhouette shows the bone (ada). */
+	dz -= 0.0050 * (rd - 1) * gauss(ax, y, 0.055, -0.047, 0.011, 0.010);
 	dz += 0.0045 * gauss(x, y, 0, ym, 0.030, 0.020);           /* muzzle */
 	dz += ls * 0.0040 * gauss(x, y, 0, ym + 0.0048, 0.019 * ls, 0.0042); /* upper lip */
 	dz -= 0.0008 * gauss(x, y, 0, ym + 0.0115, 0.0028, 0.0045);            /* philtrum */
@@ -196,6 +202,22 @@ double HeadBuilder::faceRelief(double x, double y) const
 	dz -= 0.0025 * gauss(x, y, 0, ym - 0.0165, 0.015, 0.0040);             /* mentolabial sulcus */
 	dz += 0.0065 * gauss(x, y, 0, -0.099, 0.016 * s_.chinWidth, 0.011);    /* chin */
 	return dz;
+}
+
+/* The lips' outer borders in the front view. The upper one has a cupid's bow: two peaks over the
+ * philtrum's columns either side of a dip (a plain arch read as a flat blob). */
+double HeadBuilder::upperLipY(double x) const
+{
+	const double mw = mouthHalfW_, ls = s_.lipScale, q = std::max(0.0, 1 - (x / mw) * (x / mw));
+	/* The bow's features span a few columns (about 3.5 mm apart over the mouth): narrower, it was jagged. */
+	return mouthY_ + 0.0080 * ls * std::pow(q, 0.55) - 0.0017 * gauss(x, 0, 0, 0, 0.0030 * ls, 1) +
+	       0.0008 * gauss(std::fabs(x), 0, 0.0068 * ls, 0, 0.0036 * ls, 1);
+}
+
+double HeadBuilder::lowerLipY(double x) const
+{
+	const double mw = mouthHalfW_, q = std::max(0.0, 1 - (x / mw) * (x / mw));
+	return mouthY_ - 0.0095 * s_.lipScale * std::pow(q, 0.75);
 }
 
 void HeadBuilder::buildSkin()
@@ -382,13 +404,16 @@ void HeadBuilder::colourSkin()
 			/* Lips: between a cupid's-bow upper border and a round lower border. */
 			double mw = mouthHalfW_;
 			if (ax < mw && p[2] > 0) {
-				double q = 1 - (x / mw) * (x / mw);
-				double yU = mouthY_ + 0.0075 * s_.lipScale * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1);
-				double yL = mouthY_ - 0.0095 * s_.lipScale * std::pow(q, 0.75);
+				double yU = upperLipY(x), yL = lowerLipY(x);
 				double in = smoothstep(yU + 0.0011, yU - 0.0011, y) * smoothstep(yL - 0.0011, yL + 0.0011, y); /* over about a ring: no steps */
 				if (in > 0.5)
 					m = Material::Lips;
-				col = mixRgb(col, s_.lipRgb, in);
+				/* The upper lip darker than the lower (it faces down, away from the light), and
+				 * a light rim just above its border that draws the cupid's bow. */
+				const double upper = smoothstep(mouthY_ - 0.0012, mouthY_ + 0.0012, y);
+				col = mixRgb(col, mixRgb(col, {1.0f, 0.86f, 0.76f}, 0.16),
+					     gauss(y, 0, yU + 0.0012, 0, 0.0009, 1) * (1 - smoothstep(0.6 * mw, mw, ax)));
+				col = mixRgb(col, mixRgb(s_.lipRgb, {0.28f, 0.07f, 0.07f}, 0.42 * upper), in);
 			}
 			/* Brows: an arc above each eye, thick at the inner end. */
 			double t = (ax - 0.013 * s_.eyeSpacing) / (0.046 * s_.eyeSpacing);
@@ -450,7 +475,8 @@ void HeadBuilder::colourSkin()
 				const double flare = s_.hairFlare * (1 - 0.6 * smoothstep(1.9, 2.9, aphi));
 				/* A graduated bob (napeRiseM > 0) also lies closer to the nape towards its edge. */
 				const double taper = std::min(0.6, 25.0 * s_.napeRiseM) * smoothstep(1.9, 2.9, aphi) * smoothstep(-0.01, hb, y);
-				double thick = s_.hairVolumeM * (1 + flare * smoothstep(0.02, hb, y)) * (1 - taper);
+				double thick = s_.hairVolumeM * (1 + flare * smoothstep(0.02, hb, y)) * (1 - taper) *
+					       (1 - (1 - s_.backHairScale) * smoothstep(1.6, 2.6, aphi));
 				double push = thick * volume * volume / std::max(len, 1e-6);
 				for (int i = 0; i < 3; ++i)
 					q[i] += dir[i] * push;
@@ -459,16 +485,33 @@ void HeadBuilder::colourSkin()
 			vmat_[v] = m;
 		}
 	}
-	/* Lash lines on the upper lids, a softer line on the lower. */
+	/* Lash lines on the upper lids, a softer line on the lower. The upper line is two rings wide
+	 * and thickest towards the outer corner: one ring read as no lash line at all. */
 	for (int side = 0; side < 2; ++side) {
 		const Slit &sl = eye_[side];
 		for (int c = sl.c0; c <= sl.c1; ++c) {
+			const double t = static_cast<double>(c - sl.c0) / (sl.c1 - sl.c0);
+			const double outer = side == 0 ? 1 - t : t; /* 1 at the outer corner */
 			rgb_[grid(sl.row, c)] = {0.02f, 0.015f, 0.012f};
 			vmat_[grid(sl.row, c)] = Material::Eyelash;
-			rgb_[grid(sl.row - 1, c)] = mixRgb(rgb_[grid(sl.row - 1, c)], {0.03f, 0.02f, 0.02f}, 0.7);
+			rgb_[grid(sl.row - 1, c)] = mixRgb(rgb_[grid(sl.row - 1, c)], {0.02f, 0.015f, 0.012f}, 0.92);
+			rgb_[grid(sl.row - 2, c)] = mixRgb(rgb_[grid(sl.row - 2, c)], {0.03f, 0.02f, 0.02f},
+							   0.25 + 0.40 * smoothstep(0.3, 0.9, outer));
 		}
 		for (uint32_t v : sl.lower)
 			rgb_[v] = mixRgb(rgb_[v], {0.25f, 0.12f, 0.10f}, 0.3);
+	}
+	/* The line where the lips meet: both sides of the mouth slit darker, most at the corners (a
+	 * closed mouth read as one pink blob). */
+	for (int c = mouth_.c0; c <= mouth_.c1; ++c) {
+		const double t = static_cast<double>(c - mouth_.c0) / (mouth_.c1 - mouth_.c0);
+		const double k = 0.75 + 0.2 * smoothstep(0.35, 0.5, std::fabs(t - 0.5));
+		const std::array<float, 3> line = mixRgb(s_.lipRgb, {0.10f, 0.025f, 0.025f}, 0.75);
+		rgb_[grid(mouth_.row, c)] = mixRgb(rgb_[grid(mouth_.row, c)], line, k);
+		if (c > mouth_.c0 && c < mouth_.c1) {
+			uint32_t v = mouth_.lower[c - mouth_.c0 - 1];
+			rgb_[v] = mixRgb(rgb_[grid(mouth_.row, c)], line, 0.15);
+		}
 	}
 	rgb_[topPole_] = s_.hairRgb;
 }
@@ -597,7 +640,8 @@ void HeadBuilder::buildEye(int side)
 					x = static_cast<float>(x * fibre);
 				m = Material::Iris;
 			} else {
-				col = mixRgb({0.80f, 0.78f, 0.74f}, {0.7f, 0.45f, 0.42f}, smoothstep(0.9, 1.9, al));
+				/* Off-white: a bright sclera made the eyes stare. */
+				col = mixRgb({0.70f, 0.66f, 0.61f}, {0.62f, 0.42f, 0.39f}, smoothstep(0.8, 1.7, al));
 				m = Material::EyeWhite;
 			}
 			cur.push_back(add(p, col, m));
@@ -669,7 +713,8 @@ void HeadBuilder::buildNeck()
 	uint32_t first = static_cast<uint32_t>(pos_.size());
 	/* Narrower than the jaw (a neck as wide as the jaw read as a mannequin), set back under the
 	 * skull, darker just under the jaw where it would lie in the head's shadow. */
-	const double halfW = 0.060 * sc * s_.widthScale * s_.jawWidth * s_.neckWidth, halfD = 0.040 * sc;
+	const double halfW = 0.060 * sc * s_.widthScale * s_.jawWidth * s_.neckWidth;
+	const double halfD = 0.040 * sc * (1 + 0.5 * (s_.neckWidth - 0.62)); /* deeper with the width: a flat neck in profile */
 	const std::array<float, 3> shadow = mixRgb(s_.skinRgb, {0.10f, 0.05f, 0.04f}, 0.6);
 	for (int r = 0; r <= rings; ++r) {
 		double y = (-0.045 - 0.130 * r / rings) * sc;
@@ -679,9 +724,14 @@ void HeadBuilder::buildNeck()
 		 * profile the throat meets the underside of the jaw at an angle (a vertical cylinder
 		 * read as a post). */
 		const double zc = (-0.022 + s_.neckTilt * (y / sc + 0.105)) * sc;
+		/* The two neck muscles (sternocleidomastoid) run from behind the ears down to the
+		 * throat's front: a low ridge each side, a plain tube read as a post. */
+		const double muscleAt = 1.55 - 1.15 * smoothstep(-0.095 * sc, -0.170 * sc, y);
 		for (int k = 0; k < seg; ++k) {
 			double a = 2 * kPi * k / seg;
-			add({halfW * flare * std::sin(a), y, zc + halfD * (1 + 0.15 * (flare - 1)) * std::cos(a)},
+			const double da = std::fabs(std::remainder(a, 2 * kPi)) - muscleAt;
+			const double muscle = 1 + 0.07 * std::exp(-0.5 * da * da / (0.26 * 0.26));
+			add({halfW * flare * muscle * std::sin(a), y, zc + halfD * (1 + 0.15 * (flare - 1)) * muscle * std::cos(a)},
 			    mixRgb(s_.skinRgb, shadow, dark), Material::Skin);
 		}
 	}
@@ -807,15 +857,13 @@ void HeadBuilder::pickLandmarks()
 	for (int i = 0; i < 5; ++i)
 		lm[31 + i] = take(nearestSkin(nx[i] * ns, nyv[i]));
 	/* Mouth: outer lip borders 48..59, inner lip on the slit 60..67. */
-	const double mw = mouthHalfW_, ym = mouthY_, ls = s_.lipScale;
-	auto yU = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym + 0.0075 * ls * std::pow(q, 0.55) - 0.0012 * gauss(x, 0, 0, 0, 0.0025, 1); };
-	auto yL = [&](double x) { double q = 1 - (x / mw) * (x / mw); return ym - 0.0095 * ls * std::pow(q, 0.75); };
+	const double mw = mouthHalfW_, ym = mouthY_;
 	lm[48] = take(nearestSkin(-mw - 0.0015, ym));
 	lm[54] = take(nearestSkin(mw + 0.0015, ym));
 	const double ux[5] = {-0.62, -0.25, 0, 0.25, 0.62};
 	for (int i = 0; i < 5; ++i) {
-		lm[49 + i] = take(nearestSkin(ux[i] * mw, yU(ux[i] * mw) - 0.0008));
-		lm[59 - i] = take(nearestSkin(ux[i] * mw, yL(ux[i] * mw) + 0.0008));
+		lm[49 + i] = take(nearestSkin(ux[i] * mw, upperLipY(ux[i] * mw) - 0.0008));
+		lm[59 - i] = take(nearestSkin(ux[i] * mw, lowerLipY(ux[i] * mw) + 0.0008));
 	}
 }
 
@@ -905,7 +953,7 @@ HeadStyle stylisedHeadStyle()
 	s.browThickness = 1.4f;
 	s.lowerFaceScale = 0.85f;
 	s.irisScale = 1.25f;
-	s.neckWidth = 0.66f;
+	s.neckWidth = 0.70f;
 	s.fringeDropM = 0.0f;
 	s.mouthCornerLiftM = 0.0022f;
 	s.reliefDepth = 1.0f;
@@ -915,6 +963,8 @@ HeadStyle stylisedHeadStyle()
 	s.neckTilt = 0.0f;
 	s.chinWidth = 1.0f;
 	s.napeRiseM = 0.0f;
+	s.noseTipScale = 1.0f;
+	s.backHairScale = 1.0f;
 	s.skinRgb = {0.75f, 0.52f, 0.40f};
 	s.cheekRgb = {0.85f, 0.36f, 0.32f};
 	s.lipRgb = {0.62f, 0.16f, 0.20f};

@@ -32,16 +32,18 @@ struct HeadStyle {
 	float fringeDropM = 0.011f;  /* a side-swept fringe lowers the hairline over the left forehead */
 	float browThickness = 1.5f;
 	float lowerFaceScale = 0.91f; /* height of the face below the eyes (ada: a shorter philtrum and chin) */
-	float irisScale = 1.0f;      /* iris and pupil angular size */
-	float neckWidth = 0.62f;     /* neck width over the jaw width */
+	float irisScale = 1.15f;     /* iris and pupil angular size (ada: 1.0 showed much white) */
+	float neckWidth = 0.80f;     /* neck width over the jaw width (ada: 0.62 read as too thin) */
 	float mouthCornerLiftM = 0.0008f; /* a resting smile */
 	float reliefDepth = 1.4f;     /* brow ridge, eye sockets and cheekbones: the face's depth in profile */
 	float noseBridgeWidth = 1.35f; /* the nose ridge's width at the bridge */
 	float foreheadSetbackM = 0.010f; /* the forehead slopes back above the brows by up to this much */
-	float backDepthScale = 0.92f;    /* the skull's depth behind the ears (the hair made it a helmet) */
+	float backDepthScale = 0.90f;    /* the skull's depth behind the ears (the hair made it a helmet) */
 	float napeRiseM = 0.020f;        /* the bob's edge higher at the nape than at the sides */
 	float neckTilt = 0.20f;          /* the neck's forward lean (z per y) */
 	float chinWidth = 1.25f;         /* the chin's width (a narrow chin made the face long) */
+	float noseTipScale = 0.8f;       /* the nose's projection towards the tip (ada: 1 read as long and pointed) */
+	float backHairScale = 0.5f;      /* the hair's thickness behind the ears (ada: a large mass in profile) */
 	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
 	std::array<float, 3> cheekRgb{0.66f, 0.33f, 0.27f};
 	std::array<float, 3> lipRgb{0.52f, 0.19f, 0.17f};

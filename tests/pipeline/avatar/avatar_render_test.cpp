@@ -75,8 +75,6 @@ TEST(AvatarRender, ExpressionsChangeTheirRegions)
 	ASSERT_NE(r, nullptr);
 	std::vector<uint8_t> neutral(kW * kH * 4), shaped(kW * kH * 4);
 	ASSERT_EQ(r->render(neutral), 0);
-	auto mouth = project(*r, 62);
-	mouth[1] += 0.5f * (project(*r, 66)[1] - mouth[1]);
 	auto forehead = project(*r, 27);
 	forehead[1] -= 60;
 
@@ -86,8 +84,10 @@ TEST(AvatarRender, ExpressionsChangeTheirRegions)
 	ASSERT_EQ(r->render(shaped), 0);
 	auto mouthOpen = project(*r, 62);
 	mouthOpen[1] += 0.5f * (project(*r, 66)[1] - mouthOpen[1]);
-	/* The open mouth shows its dark interior; the forehead does not change. */
-	EXPECT_LT(meanLuma(shaped, mouthOpen, 4), meanLuma(neutral, mouth, 4) - 40);
+	/* The open mouth shows its dark interior where the closed one showed lip; the forehead does not
+	 * change. (Compared at the open mouth's centre: the closed mouth's own centre lies on the dark
+	 * line where the lips meet.) */
+	EXPECT_LT(meanLuma(shaped, mouthOpen, 4), meanLuma(neutral, mouthOpen, 4) - 40);
 	EXPECT_NEAR(meanLuma(shaped, forehead, 10), meanLuma(neutral, forehead, 10), 2.0);
 
 	/* A blink covers the iris and pupil with the lid: the eye centre brightens to skin. */
