@@ -133,8 +133,7 @@ constexpr std::array<int, 13> kRigidLandmarks = {27, 28, 29, 30, 31, 32, 33, 34,
 
 /*
  * Rigid least-squares fit camera = pose * model over the valid points (Kabsch, SVD with reflection guard),
- * then once more without the points farther than rejectM. 
-eturn false with fewer than 6 points
+ * then once more without the points farther than rejectM. Returns false with fewer than 6 points.
  */
 bool fitRigid(const std::array<Eigen::Vector3f, kLandmarkCount> &model, const std::array<Eigen::Vector3f, kLandmarkCount> &cam,
 	      const std::array<bool, kLandmarkCount> &valid, float rejectM, FacePose *pose)
