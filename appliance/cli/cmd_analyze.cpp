@@ -393,6 +393,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
+	app.add_option("--noise-floor", options.expression.noiseFloor,
+		       "the noise estimate never below this share of the prior range (0: the way before session 5)");
 	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,
 		     "ablation: a noise dead zone wider than the span reads a value beyond the range as 0 (before session 4)");
 	app.add_option("--far-side-start-deg", options.expression.farSideStartDeg,

@@ -265,6 +265,8 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 			const float step = std::min(std::fabs(raw - last_[size_t(i)]),
 						   options_.noiseStepClamp * std::max(noise_[size_t(i)], 1e-4f));
 			noise_[size_t(i)] += options_.noiseRate * (0.886f * step - noise_[size_t(i)]);
+			const PriorRange &prior = options_.measurements[size_t(i)].prior;
+			noise_[size_t(i)] = std::max(noise_[size_t(i)], options_.noiseFloor * (prior.lowSpan + prior.highSpan));
 		} else {
 			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
 			smoothed_[size_t(i)] = raw;

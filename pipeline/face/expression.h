@@ -58,6 +58,10 @@ struct ExpressionOptions {
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
 	float noiseDeadZoneSigmas = 3.0f;  /* dead zone around rest in the measurement's own noise sigmas (0: off) */
 	float noiseRate = 0.05f;           /* EMA rate of the noise estimate (frame-to-frame steps) */
+	/* The noise estimate never below this share of the prior range: a face held perfectly still (a
+	 * synthetic render, dlib locked on one fit) drives it to 0, and the dead zone with it, so a rest
+	 * estimate off by a little read as an expression (browDown_R 0.16 on enter_leave's neutral frames). */
+	float noiseFloor = 0.02f;
 	float noiseStepClamp = 6.0f;       /* a step enters the noise estimate clamped at this many sigmas */
 	float noiseInitial = 0.02f;        /* first noise guess, as a share of the prior range */
 	/* A measurement beyond its range's end reads 1 however wide the noise dead zone has grown (false: the

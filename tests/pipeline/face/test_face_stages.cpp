@@ -345,6 +345,39 @@ TEST(Expression, BeyondTheRangeReadsFullHoweverWideTheNoiseDeadZone)
 	}
 }
 
+/* A face held perfectly still (a synthetic render, dlib locked on one fit) drives the noise estimate to 0; its
+ * floor keeps the dead zone, so an eyelid a third of eyeWide's span above the learned rest stays neutral
+ * (enter_leave's neutral frames read browDown_R 0.16 without it, docs/ACCURACY.md). */
+TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
+{
+	for (const float floor : {0.0f, ExpressionOptions{}.noiseFloor}) {
+		SCOPED_TRACE(floor > 0.0f ? "noise floor" : "no floor");
+		ExpressionOptions o;
+		o.noiseFloor = floor;
+		ExpressionEstimator e;
+		e.configure(o);
+		Measurements m{};
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &m));
+		const size_t lid = size_t(Measurement::EyelidL);
+		const float rest = m[lid], jitter = 0.002f;
+		for (int i = 0; i < 300; ++i) { /* an eye at rest with a little landmark jitter */
+			Measurements f = m;
+			f[lid] = rest + (i % 2 ? jitter : -jitter);
+			e.update(f, 0.9f);
+		}
+		const ExpressionEstimator::Range r = e.ranges()[lid];
+		Measurements still = m;
+		still[lid] = r.rest + 0.3f * (r.high - r.rest);
+		for (int i = 0; i < 90; ++i)
+			e.update(still, 0.9f);
+		const float wide = e.weights()[*blendshapeIndex("eyeWide_L")];
+		if (floor > 0.0f)
+			EXPECT_LT(wide, 0.05f);
+		else
+			EXPECT_GT(wide, 0.1f);
+	}
+}
+
 /* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
  * so its frontalised measurements, are biased (distance.json at 0.5 m, docs/ACCURACY.md). */
 TEST(Expression, ZeroWeightFramesAreFollowedButTeachNothing)
