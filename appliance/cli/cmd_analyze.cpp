@@ -425,6 +425,32 @@ int analyze(int argc, char **argv)
 		       "head yaw (deg) from which the pose's box alone is used (<= start: at every yaw)");
 	app.add_flag("!--brow-height", options.definitions.browDistance,
 		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
+	app.add_flag("--lip-refine,!--no-lip-refine", options.lips.enabled,
+		     "move the outer mouth corners to where the image's lip colour ends (--no-lip-refine: dlib's corners)");
+	app.add_option("--lip-end-fraction", options.lips.endFraction,
+		       "lip refiner: a corner is where the lip band thins below this share of its inner thickness");
+	app.add_option("--lip-end-width-fraction", options.lips.endWidthFraction,
+		       "lip refiner: ... or below this share of the mouth width, if less");
+	app.add_option("--lip-min-contrast", options.lips.minContrast,
+		       "lip refiner: lip minus skin pseudo-hue R/(R+G) below this keeps dlib's corners");
+	app.add_option("--lip-max-shift", options.lips.maxShiftFraction,
+		       "lip refiner: a corner moved farther than this share of the mouth width keeps dlib's");
+	app.add_flag("!--corner-from-lip-line", options.definitions.cornerFromHead,
+		     "ablation: the mouth corners' heights against dlib's inner lip line (the default: the head frame)");
+	app.add_option("--corner-jaw-factor", options.definitions.cornerJawFactor,
+		       "head-frame corner heights: the share of the lip opening taken out as the jaw's drop");
+	app.add_flag("--mouth-head-at-yaw-only,!--mouth-head-always", options.definitions.mouthHeadAtYawOnly,
+		     "the head-frame corner heights and half widths only on a turned face (the default), or always");
+	app.add_option("--refined-corner-jaw-factor", options.definitions.refinedCornerJawFactor,
+		       "the same for a mouth corner refined from the image");
+	app.add_flag("!--half-width-from-p33", options.definitions.halfWidthFromHead,
+		     "ablation: the mouth's half widths against p33 (the default: the head frame's mid-plane)");
+	app.add_flag("--lip-refine-both", options.lips.bothCorners,
+		     "ablation: refine both mouth corners at any yaw (the default: the far corner of a turned head)");
+	app.add_option("--lip-offset-rate", options.lips.offsetRate,
+		       "lip refiner: EMA rate of the refined corner's mean displacement, taken off (0: the refined point itself)");
+	app.add_option("--lip-start-deg", options.lips.startDeg, "lip refiner: |yaw| (deg) from which the far corner is refined");
+	app.add_option("--lip-full-deg", options.lips.fullDeg, "lip refiner: |yaw| (deg) from which the far corner is refined fully");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {

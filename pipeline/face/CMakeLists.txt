@@ -13,6 +13,7 @@ target_sources(facekiosk_pipeline PRIVATE
 	generic_face.cpp
 	head_segmenter.cpp
 	icp.cpp
+	lip_refiner.cpp
 	measurements.cpp
 	sample_set.cpp)
 target_include_directories(facekiosk_pipeline SYSTEM PUBLIC ${FLANN_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/face/generic_face.h"
+#include "pipeline/face/lip_refiner.h"
 #include "pipeline/face/measurements.h"
 #include "pipeline/face/stage.h"
 #include "pipeline/log.h"
@@ -56,6 +57,9 @@ struct Track {
 	float detectedDepthM = 0.0f; /* 0: no pose at the detection, the box follows the landmarks */
 	int sinceDetect = 0;
 	LandmarkPoints points{};
+	MouthState mouth; /* how far the corners were moved to the lip colour's end, and the yaw's weight */
+	std::array<Eigen::Vector2f, 2> lipOffsetPx{}; /* corners 54, 48: the refined points' mean displacement from dlib's */
+	std::array<int, 2> lipOffsetFrames{};
 	Landmarks lm;
 	Measurements meas{};
 	bool measValid = false;
@@ -241,6 +245,7 @@ struct FacePipeline::Impl {
 			t.innerEyeFrames = 0;
 			t.pnpValid = false;
 			t.lm.valid = false;
+			t.lipOffsetFrames = {0, 0};
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
 		}
@@ -252,6 +257,7 @@ struct FacePipeline::Impl {
 	void poseTrack(Track &t) noexcept;
 	void landmarkTrack(Track &t) noexcept;
 	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
+	void refineMouth(Track &t) noexcept;
 	void rememberDetection(Track &t, const PixelRect &box) noexcept;
 	PixelRect trackedBox(const Track &t) const noexcept;
 	bool liftWithDepth(Track &t) noexcept;
@@ -514,11 +520,39 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 		const PixelRect box = trackedBox(t);
 		if (detector->fit(img, box, &t.points) && validate()) {
 			t.faceBox = box;
+			refineMouth(t);
 			return true;
 		}
 	}
 	t.haveFace = detect();
+	if (t.haveFace)
+		refineMouth(t);
 	return t.haveFace;
+}
+
+/* The outer mouth corners from the image's lip colour (options.lips): dlib's shape model holds the far
+ * corner of a turned face still under a smile. */
+void FacePipeline::Impl::refineMouth(Track &t) noexcept
+{
+	const FaceFrame &f = *ctx.frame;
+	const std::array<Eigen::Vector2f, 2> dlib = {t.points[54], t.points[48]};
+	const LipRefineResult r = refineMouthCorners(RgbView{f.rgb, f.width, f.height, 3 * f.width}, options.lips,
+						     headYawDeg(t), &t.points);
+	t.mouth.refinedWeight = {r.weight54, r.weight48};
+	const float rate = options.lips.offsetRate;
+	if (rate > 0.0f) {
+		const std::array<Eigen::Vector2f, 2> refined = {r.corner54, r.corner48};
+		const std::array<int, 2> index = {54, 48};
+		for (size_t i = 0; i < 2; ++i) {
+			const float w = t.mouth.refinedWeight[i];
+			if (w <= 0.0f)
+				continue;
+			const float k = std::max(rate, 1.0f / float(++t.lipOffsetFrames[i]));
+			t.lipOffsetPx[i] += k * ((refined[i] - dlib[i]) - t.lipOffsetPx[i]);
+			t.points[size_t(index[i])] -= w * t.lipOffsetPx[i];
+		}
+	}
+	t.mouth.yawWeight = lipFarWeight(options.lips, headYawDeg(t));
 }
 
 bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
@@ -779,7 +813,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		}
 		normaliser = t.innerEyeM;
 	}
-	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions);
+	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions, t.mouth);
 	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,

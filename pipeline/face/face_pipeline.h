@@ -10,6 +10,7 @@
 #include "pipeline/face/head_segmenter.h"
 #include "pipeline/face/icp.h"
 #include "pipeline/face/landmark_detector.h"
+#include "pipeline/face/lip_refiner.h"
 
 namespace facekiosk::pipeline {
 
@@ -64,6 +65,9 @@ struct FacePipelineOptions {
 	/* The eyelid and browDown definitions; ExpressionOptions::defaultMeasurementConfigs() gives the prior
 	 * that goes with each. */
 	MeasurementDefinitions definitions;
+	/* The outer mouth corners moved to where the image's lip colour ends, after each landmark fit
+	 * (docs/pipeline.md; lips.enabled = false: dlib's corners). */
+	LipRefinerOptions lips;
 	/* Landmark tracking: the next frame's face box is the last detection's, moved and scaled with the rigid
 	 * landmarks (true), or the last landmarks' bounds with the detection's offsets (false). */
 	bool rigidBox = true;

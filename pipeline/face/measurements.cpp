@@ -1,5 +1,7 @@
 #include "pipeline/face/measurements.h"
 
+#include "pipeline/face/generic_face.h"
+
 namespace facekiosk::pipeline {
 
 float innerEyeDistanceM(const Landmarks &lm) noexcept
@@ -8,7 +10,7 @@ float innerEyeDistanceM(const Landmarks &lm) noexcept
 }
 
 bool computeMeasurements(const Landmarks &lm, Measurements *out, float normaliserM,
-			 const MeasurementDefinitions &defs) noexcept
+			 const MeasurementDefinitions &defs, MouthState mouth) noexcept
 {
 	/* Frontal-plane coordinates: depth noise along the head's z stays out of the measurements. */
 	auto P = [&](int i) { return Eigen::Vector2f(lm.headM[i].x(), lm.headM[i].y()); };
@@ -51,10 +53,23 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	}
 	set(Measurement::NostrilL, P(42).y() - P(35).y());
 	set(Measurement::NostrilR, P(39).y() - P(31).y());
-	set(Measurement::CornerL, lipLine.y() - P(54).y());
-	set(Measurement::CornerR, lipLine.y() - P(48).y());
-	set(Measurement::HalfWidthL, P(54).x() - P(33).x());
-	set(Measurement::HalfWidthR, P(33).x() - P(48).x());
+	/* The head-frame references are the generic face's own values, so that its neutral face measures the
+	 * same either way (the priors stay). */
+	const auto &g = genericFace68();
+	const float head = defs.mouthHeadAtYawOnly ? mouth.yawWeight : 1.0f;
+	auto cornerRef = [&](float refined) {
+		const float line = lipLine.y();
+		if (!defs.cornerFromHead)
+			return line;
+		const float k = defs.cornerJawFactor + refined * (defs.refinedCornerJawFactor - defs.cornerJawFactor);
+		const float height = 0.66f * g[62].y() + 0.34f * g[66].y() + k * ((g[62].y() - g[66].y()) - dist(62, 66));
+		return line + head * (height - line);
+	};
+	set(Measurement::CornerL, cornerRef(mouth.refinedWeight[0]) - P(54).y());
+	set(Measurement::CornerR, cornerRef(mouth.refinedWeight[1]) - P(48).y());
+	const float midX = defs.halfWidthFromHead ? P(33).x() + head * (g[33].x() - P(33).x()) : P(33).x();
+	set(Measurement::HalfWidthL, P(54).x() - midX);
+	set(Measurement::HalfWidthR, midX - P(48).x());
 	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());
 	set(Measurement::UpperLipL, P(33).y() - P(52).y());
 	set(Measurement::UpperLipR, P(33).y() - P(50).y());

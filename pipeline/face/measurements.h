@@ -26,9 +26,10 @@ enum class Measurement : int {
 	EyelidR,     /* y(mean of 37, 38) - y(28) (legacy: mean(|p37 - p41|, |p38 - p40|)) */
 	NostrilL,    /* y(42) - y(35) */
 	NostrilR,    /* y(39) - y(31) */
-	CornerL,     /* y(0.66 p62 + 0.34 p66) - y(54): mouth corner below the lip line (neutral under jawOpen) */
+	CornerL,     /* y(0.66 p62 + 0.34 p66) - y(54): mouth corner below the lip line (neutral under jawOpen);
+		      * cornerFromHead: the corner below a fixed height in the head frame, less cornerJawFactor * opening */
 	CornerR,     /* same with 48 */
-	HalfWidthL,  /* x(54) - x(33) */
+	HalfWidthL,  /* x(54) - x(33) (halfWidthFromHead: x(54) from the head frame's mid-plane) */
 	HalfWidthR,  /* x(33) - x(48) */
 	MouthShiftX, /* x(midpoint of 48, 54) - x(33) */
 	UpperLipL,   /* y(33) - y(52) */
@@ -65,14 +66,36 @@ inline constexpr std::array<std::string_view, kMeasurementCount> kMeasurementNam
 struct MeasurementDefinitions {
 	bool upperLidFromBridge = true; /* false: the paper's lid opening |upper - lower| */
 	bool browDistance = true;       /* false: the brow centroid's height above p27 */
+	/* The mouth corners' heights against the head frame (anchored on the rigid landmarks by the pose), not
+	 * against dlib's inner lip line: dlib moves 62 and 66 with either corner's smile, so the far corner, once
+	 * refined from the image (lip_refiner.h), read the near smile as its own frown. The jaw's drop of the
+	 * corners is taken out as cornerJawFactor times the inner lip opening |p62 - p66|. */
+	bool cornerFromHead = true;
+	float cornerJawFactor = 0.4f;
+	/* The same for a corner refined from the image (by its refinement weight): the lip band's far end, on a
+	 * turned face, drops less with the jaw than dlib's corner (0.4 read jawOpen as the far smile at -25 deg). */
+	float refinedCornerJawFactor = 0.3f;
+	/* The half widths against the head frame's mid-plane, not p33: on a face turned by 25 deg dlib's nose
+	 * base wanders by ~2 mm between neutral frames (mouthStretch_L 1.00 on a neutral face). */
+	bool halfWidthFromHead = true;
+	/* Both head-frame references only on a turned face, blended in by MouthState::yawWeight: facing the
+	 * camera the landmark references lose no pose error and score better (docs/ACCURACY.md, session 5). */
+	bool mouthHeadAtYawOnly = true;
+};
+
+/** \brief Per frame: how the mouth corners were found and how far the head is turned. */
+struct MouthState {
+	std::array<float, 2> refinedWeight{}; /* how far corners 54 (L) and 48 (R) were moved to their image refinement */
+	float yawWeight = 0.0f;                /* 0 facing the camera .. 1 turned by 25 deg or more (lipFarWeight()) */
 };
 
 /**
  * \brief Compute the measurements from landmarks in the head frame, divided by `normaliserM` when it is > 0
- * (the person's typical inner eye corner distance), else by this frame's |p39 - p42|. \return false if degenerate
+ * (the person's typical inner eye corner distance), else by this frame's |p39 - p42|. `mouth`: the corner
+ * refinement and yaw (the default: dlib's corners, facing the camera). \return false if degenerate
  */
 bool computeMeasurements(const Landmarks &landmarks, Measurements *out, float normaliserM = 0.0f,
-			 const MeasurementDefinitions &definitions = {}) noexcept;
+			 const MeasurementDefinitions &definitions = {}, MouthState mouth = {}) noexcept;
 
 /** \brief This frame's inner eye corner distance |p39 - p42| in the frontal plane, metres. */
 float innerEyeDistanceM(const Landmarks &landmarks) noexcept;

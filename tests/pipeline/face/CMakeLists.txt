@@ -12,3 +12,6 @@ endif()
 facekiosk_add_benchmark(facekiosk-bench-face SOURCES bench_face_pipeline.cpp LIBS facekiosk_pipeline opencv_imgcodecs)
 # The accuracy floor on a 6 s synthetic scenario (ICT-FaceKit from ../shared; skips without it).
 facekiosk_add_test(test-face-accuracy SOURCES test_face_accuracy.cpp LIBS facekiosk_pipeline LABELS replay)
+# The mouth corners refined from the lip colour, on constructed images (unit).
+facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
+	LABELS unit)

@@ -6,7 +6,7 @@
  * Counters (each is per frame, over the iterations of one repetition; with --benchmark_repetitions the
  * aggregates give their median over repetitions): total_median_ms / total_p99_ms (wall, the pipeline's own
  * per-frame timing), cpu_median_ms / cpu_p99_ms (this thread's CPU time), <stage>_ms / <stage>_p99_ms.
- * Also the landmark fit alone (ours against dlib::shape_predictor) and the HOG detection on loss.
+ * Also the landmark fit alone (ours against dlib::shape_predictor), the lip refiner and the HOG detection on loss.
  * Exits 77 when the images or dlib's model are absent.
  */
 #include <algorithm>
@@ -101,6 +101,7 @@ void BM_FacePipeline(benchmark::State &state) { runPipeline(state, true); }
 void BM_FacePipelineRgbOnly(benchmark::State &state) { runPipeline(state, false); }
 
 struct FitInput {
+	cv::Mat rgb;
 	cv::Mat grey;
 	GrayView view;
 	PixelRect box;
@@ -114,6 +115,7 @@ std::unique_ptr<LandmarkDetector> fitInput(benchmark::State &state, FitInput *in
 	std::array<PixelRect, 4> faces;
 	if (det && facekiosk::test::buildMenpoScene(menpoDir(), 1, &scene)) {
 		const cv::Mat rgb(480, 640, CV_8UC3, scene.rgb.data());
+		in->rgb = rgb.clone();
 		cv::cvtColor(rgb, in->grey, cv::COLOR_RGB2GRAY);
 		in->view = GrayView{in->grey.data, in->grey.cols, in->grey.rows, int(in->grey.step)};
 		if (det->detectFaces(in->view, PixelRect{0, 0, 640, 480}, 0.0f, faces) >= 1) {
@@ -154,6 +156,32 @@ void BM_LandmarkFitDlib(benchmark::State &state)
 	}
 }
 
+/* The mouth corners refined from the lip colour (lip_refiner.h), both corners: the pipeline refines at most
+ * one per face, and none facing the camera. */
+void BM_LipRefiner(benchmark::State &state)
+{
+	FitInput in;
+	const auto det = fitInput(state, &in);
+	if (!det)
+		return;
+	LandmarkPoints fitted;
+	if (!det->fit(in.view, in.box, &fitted)) {
+		state.SkipWithError("no fit");
+		return;
+	}
+	const RgbView image{in.rgb.data, in.rgb.cols, in.rgb.rows, int(in.rgb.step)};
+	LipRefinerOptions options;
+	options.bothCorners = true;
+	int refined = 0;
+	for (auto _ : state) {
+		LandmarkPoints pts = fitted;
+		const LipRefineResult r = refineMouthCorners(image, options, 0.0f, &pts);
+		refined = int(r.refined48) + int(r.refined54);
+		benchmark::DoNotOptimize(pts);
+	}
+	state.counters["corners_refined"] = refined;
+}
+
 /* What a loss costs: HOG in the head region (1.3x the face box), face about 110 px. */
 void BM_DetectInHeadRegion(benchmark::State &state)
 {
@@ -176,6 +204,7 @@ BENCHMARK(BM_FacePipeline)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRe
 BENCHMARK(BM_FacePipelineRgbOnly)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LandmarkFitOurs)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LandmarkFitDlib)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LipRefiner)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DetectInHeadRegion)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char **argv)
