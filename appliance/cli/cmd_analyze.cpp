@@ -429,8 +429,6 @@ int analyze(int argc, char **argv)
 		     "move the outer mouth corners to where the image's lip colour ends (--no-lip-refine: dlib's corners)");
 	app.add_option("--lip-end-fraction", options.lips.endFraction,
 		       "lip refiner: a corner is where the lip band thins below this share of its inner thickness");
-	app.add_option("--lip-end-width-fraction", options.lips.endWidthFraction,
-		       "lip refiner: ... or below this share of the mouth width, if less");
 	app.add_option("--lip-min-contrast", options.lips.minContrast,
 		       "lip refiner: lip minus skin pseudo-hue R/(R+G) below this keeps dlib's corners");
 	app.add_option("--lip-max-shift", options.lips.maxShiftFraction,

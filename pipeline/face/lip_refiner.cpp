@@ -67,7 +67,7 @@ bool refineCorner(const RgbView &im, const LipRefinerOptions &o, const LandmarkP
 		inner = std::max(inner, thickness[size_t(i)]);
 	if (inner < 1.0f)
 		return false; /* no lip band where the lips should be */
-	const float threshold = std::min(o.endFraction * inner, o.endWidthFraction * widthPx);
+	const float threshold = o.endFraction * inner;
 	int end = -1;
 	for (int i = kAlong / 4; i < kAlong; ++i)
 		if (thickness[size_t(i)] < threshold) {

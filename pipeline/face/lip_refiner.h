@@ -26,11 +26,7 @@ struct LipRefinerOptions {
 	bool enabled = true;
 	float alongFraction = 0.25f;   /* search from this share of the mouth width inside dlib's corner to as far outside */
 	float acrossFraction = 0.2f;   /* the band across the axis: +- this share of the mouth width */
-	/* The corner: where the band's lip thickness falls below this share of its thickness further in, or
-	 * below endWidthFraction of the mouth width if that is less (an open mouth's band is tall inside, and
-	 * its share would stop the search before the lips meet). */
-	float endFraction = 0.35f;
-	float endWidthFraction = 0.12f;
+	float endFraction = 0.35f;     /* the corner: where the band's lip thickness falls below this share of its inner thickness */
 	float minContrast = 0.04f;     /* lip minus skin pseudo-hue below this: no cue, dlib's corners stay */
 	float maxShiftFraction = 0.3f; /* a refined corner farther than this share of the mouth width from dlib's: dlib's stays */
 	int minMouthWidthPx = 10;      /* smaller mouths keep dlib's corners */
