@@ -172,14 +172,14 @@ void BM_LipRefiner(benchmark::State &state)
 	const RgbView image{in.rgb.data, in.rgb.cols, in.rgb.rows, int(in.rgb.step)};
 	LipRefinerOptions options;
 	options.bothCorners = true;
-	int refined = 0;
+	LipRefineResult r;
 	for (auto _ : state) {
 		LandmarkPoints pts = fitted;
-		const LipRefineResult r = refineMouthCorners(image, options, 0.0f, &pts);
-		refined = int(r.refined48) + int(r.refined54);
+		r = refineMouthCorners(image, options, 0.0f, &pts);
 		benchmark::DoNotOptimize(pts);
 	}
-	state.counters["corners_refined"] = refined;
+	state.counters["corners_refined"] = int(r.refined48) + int(r.refined54);
+	state.counters["lip_contrast"] = r.contrast;
 }
 
 /* What a loss costs: HOG in the head region (1.3x the face box), face about 110 px. */
