@@ -15,3 +15,6 @@ facekiosk_add_test(test-face-accuracy SOURCES test_face_accuracy.cpp LIBS faceki
 # The brow refiner (session 5) on constructed images, and the brows' reference in the measurements.
 facekiosk_add_test(test-face-brow-refiner SOURCES test_brow_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
 	LABELS unit)
+# The mouth corners refined from the lip colour, on constructed images (unit).
+facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
+	LABELS unit)
