@@ -33,7 +33,7 @@ struct HeadStyle {
 	float browThickness = 1.5f;
 	float lowerFaceScale = 0.91f; /* height of the face below the eyes (ada: a shorter philtrum and chin) */
 	float irisScale = 1.15f;     /* iris and pupil angular size (ada: 1.0 showed much white) */
-	float neckWidth = 0.80f;     /* neck width over the jaw width (ada: 0.62 read as too thin) */
+	float neckWidth = 0.74f;     /* neck width over the jaw width (ada: 0.62 read as too thin, 0.80 as thick) */
 	float mouthCornerLiftM = 0.0008f; /* a resting smile */
 	float reliefDepth = 1.4f;     /* brow ridge, eye sockets and cheekbones: the face's depth in profile */
 	float noseBridgeWidth = 1.35f; /* the nose ridge's width at the bridge */
