@@ -948,6 +948,7 @@ HeadStyle stylisedHeadStyle()
 	s.noseScale = 0.55f;
 	s.lipScale = 0.85f;
 	s.hairVolumeM = 0.013f;
+	s.hairFlare = 0.6f;
 	s.hairlineY = 0.055f;
 	s.hairBottomY = -0.060f;
 	s.browThickness = 1.4f;

@@ -28,7 +28,7 @@ struct HeadStyle {
 	float hairVolumeM = 0.010f; /* hair thickness over the crown */
 	float hairlineY = 0.068f;   /* front hairline height above eye level */
 	float hairBottomY = -0.072f; /* the bob's lower edge at the sides and back (hides the ears) */
-	float hairFlare = 0.6f;      /* extra thickness towards the bob's edge, times hairVolumeM */
+	float hairFlare = 0.35f;     /* extra thickness towards the bob's edge, times hairVolumeM (ada: 0.6 read as a bell in profile) */
 	float fringeDropM = 0.011f;  /* a side-swept fringe lowers the hairline over the left forehead */
 	float browThickness = 1.5f;
 	float lowerFaceScale = 0.91f; /* height of the face below the eyes (ada: a shorter philtrum and chin) */
