@@ -442,8 +442,8 @@ int analyze(int argc, char **argv)
 		       "brow refinement: a point this far from its brow's median shift takes the median (inner eye distances)");
 	app.add_flag("!--brow-ends-own-edge", options.brows.endsFollowNeighbour,
 		     "brow refinement: the brows' outer ends look for their own edge (the default: they take their neighbour's shift)");
-	app.add_flag("!--brow-inner-ends-own-edge", options.brows.innerEndsFollowNeighbour,
-		     "brow refinement: the brows' inner ends look for their own edge (the default: they take their neighbour's shift)");
+	app.add_option("--brow-inner-end-neighbour", options.brows.innerEndNeighbourWeight,
+		       "brow refinement: the brows' inner ends take this share of their neighbour's shift (0: their own edge)");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,

@@ -111,11 +111,12 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 			const int end = first == 0 ? 0 : kCount - 1, next = first == 0 ? 1 : kCount - 2;
 			shiftsPx_[size_t(end)] = shiftsPx_[size_t(next)];
 		}
-		if (options_.innerEndsFollowNeighbour) {
+		{
 			/* 21 is the right brow's last point, 22 the left brow's first. */
 			const int end = first == 0 ? kCount / 2 - 1 : kCount / 2;
 			const int next = first == 0 ? end - 1 : end + 1;
-			shiftsPx_[size_t(end)] = shiftsPx_[size_t(next)];
+			const float w = std::clamp(options_.innerEndNeighbourWeight, 0.0f, 1.0f);
+			shiftsPx_[size_t(end)] += w * (shiftsPx_[size_t(next)] - shiftsPx_[size_t(end)]);
 		}
 		for (int k = first; k < first + kCount / 2; ++k) {
 			p[size_t(kFirst + k)] += shiftsPx_[size_t(k)] * up;

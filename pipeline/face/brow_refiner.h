@@ -25,10 +25,12 @@ struct BrowRefinerOptions {
 	 * brow's tail, where the edge found may be another one (p26 jumped by 3.5 mm on expressions.json with
 	 * a narrower strip and no offset). */
 	bool endsFollowNeighbour = true;
-	/* The same for the inner ends (21, 22): half the strip lies past the brow's head, over the glabella
-	 * and, on a turned face, the nose's side; their own edge followed the jaw and the smiles there
-	 * (browInnerR r -0.23 against browInnerUp_R at -25 deg yaw; docs/ACCURACY.md, "Brows (session 5)"). */
-	bool innerEndsFollowNeighbour = true;
+	/* The same, by this weight, for the inner ends (21, 22): half their strip lies past the brow's head, over
+	 * the glabella and, on a turned face, the nose's side, where their own edge followed the jaw and the
+	 * smiles (browInnerR r -0.23 against browInnerUp_R at -25 deg yaw); but the inner end rises most with
+	 * browInnerUp, so its neighbour's shift alone under-reads it (docs/ACCURACY.md, "Brows (session 5)").
+	 * 0: its own edge; 1: its neighbour's shift. */
+	float innerEndNeighbourWeight = 0.5f;
 	/* The refined point is placed this far below the edge: where dlib puts the brow points on average
 	 * (2 mm below the renders' band edge), so the brow measurements keep their priors. */
 	float edgeOffsetIed = 0.06f;

@@ -149,10 +149,10 @@ TEST(BrowRefiner, HairAboveTheBrowIsNotTheBrow)
 		EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift, 0.2f) << i;
 }
 
-TEST(BrowRefiner, InnerEndsTakeTheirNeighboursShift)
+TEST(BrowRefiner, InnerEndsTakeTheirNeighboursShiftByItsWeight)
 {
 	/* Past the brows' heads (the glabella, a turned face's nose side) another edge lies 2.5 px lower, under
-	 * the inner ends' strips only (21 at x 92, 22 at x 108, strips +-2.4 px): they keep to their brow. */
+	 * the inner ends' strips only (21 at x 92, 22 at x 108, strips +-2.4 px): by the weight they keep to their brow. */
 	const float shift = 0.6f, other = 2.5f;
 	std::vector<uint8_t> img = browImage(shift, 0.0f, true, 1.0f);
 	const std::vector<uint8_t> lower = browImage(shift + other, 0.0f, true, 1.0f);
@@ -160,15 +160,15 @@ TEST(BrowRefiner, InnerEndsTakeTheirNeighboursShift)
 		for (const int u0 : {89, 105})
 			for (int u = u0; u <= u0 + 6; ++u)
 				img[size_t(v) * kWidth + size_t(u)] = lower[size_t(v) * kWidth + size_t(u)];
-	for (const bool follow : {true, false}) {
+	for (const float weight : {1.0f, 0.5f, 0.0f}) {
 		BrowRefinerOptions o = onEdge();
-		o.innerEndsFollowNeighbour = follow;
+		o.innerEndNeighbourWeight = weight;
 		LandmarkPoints p = faceLandmarks(0.0f);
 		EXPECT_EQ(BrowRefiner(o).refine(view(img), &p), 10);
 		for (int i = 17; i <= 26; ++i) {
 			const bool inner = i == 21 || i == 22;
-			EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift + (inner && !follow ? other : 0.0f), 0.3f)
-				<< "point " << i << (follow ? ", following" : ", own edge");
+			EXPECT_NEAR(p[size_t(i)].y(), kBrowRowPx + shift + (inner ? (1.0f - weight) * other : 0.0f), 0.3f)
+				<< "point " << i << ", neighbour weight " << weight;
 		}
 	}
 }
