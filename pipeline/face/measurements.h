@@ -82,8 +82,9 @@ struct MeasurementDefinitions {
 	bool cornerFromHead = true;
 	float cornerJawFactor = 0.4f;
 	/* The same for a corner refined from the image (by its refinement weight): the lip band's far end, on a
-	 * turned face, drops less with the jaw than dlib's corner (0.4 read jawOpen as the far smile at -25 deg). */
-	float refinedCornerJawFactor = 0.3f;
+	 * turned face, drops less with the jaw than dlib's corner (0.4 read jawOpen as the far smile at -25 deg;
+	 * 0.1 against 0.3: far smiles at +25 / -25 deg 0.88 -> 0.93 / 0.97 -> 0.99, docs/ACCURACY.md). */
+	float refinedCornerJawFactor = 0.1f;
 	/* The half widths against the head frame's mid-plane, not p33: on a face turned by 25 deg dlib's nose
 	 * base wanders by ~2 mm between neutral frames (mouthStretch_L 1.00 on a neutral face). */
 	bool halfWidthFromHead = true;
