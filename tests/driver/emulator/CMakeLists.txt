@@ -10,6 +10,7 @@ facekiosk_add_test(facekiosk-test-emulator-libusb
 	LIBS facekiosk::emulator_umockdev PkgConfig::EMU_TEST_LIBUSB
 	WRAPPER umockdev-wrapper
 	ENV "ASAN_OPTIONS=verify_asan_link_order=0"
+	    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-glib.supp"
 	LABELS unit
 	TIMEOUT 120)
 
