@@ -132,6 +132,7 @@ private:
 	void buildEye(int side);
 	void buildTeeth(bool upper);
 	void buildNeck();
+	void compressHeights(double y0, double blend, double k, double dir);
 	void compressLowerFace();
 	void liftMouthCorners();
 	uint32_t nearestSkin(double x, double y) const;
@@ -170,6 +171,7 @@ void HeadBuilder::tri(uint32_t a, uint32_t b, uint32_t c, Material m)
 double HeadBuilder::faceRelief(double x, double y) const
 {
 	const double ax = std::fabs(x), ns = s_.noseScale, ls = s_.lipScale, ym = mouthY_;
+	const double nb = s_.noseBaseWidth, tl = s_.noseTipLiftM, lf = s_.lipFullness;
 	double dz = 0;
 	/* Brow ridge, sockets and cheekbones scale together (reliefDepth): with session 4's depths the
 	 * eye sat on a flat plane in profile. */
@@ -182,25 +184,31 @@ double HeadBuilder::faceRelief(double x, double y) const
 	dz += 0.0020 * gauss(x, y, 0.0, 0.020, 0.012, 0.012);     /* glabella */
 	/* Nose: a ridge from the bridge growing to the tip, wings either side, dropping under the tip. */
 	double along = smoothstep(0.010, -0.033, y);
-	double ridge = (0.0040 + 0.0150 * s_.noseTipScale * along * along) * (1 - smoothstep(-0.034, -0.044, y)) * smoothstep(0.030, 0.006, y);
+	double ridge = (0.0040 + 0.0150 * s_.noseTipScale * along * along) * (1 - smoothstep(-0.034 + tl, -0.044 + tl, y)) * smoothstep(0.030, 0.006, y);
 	/* Wider at the bridge for ada (noseBridgeWidth): a narrow ridge read as pinched. */
 	double width = 0.0042 * s_.noseBridgeWidth * (1 - along) + 0.0072 * along;
 	dz += ns * ridge * std::exp(-0.5 * (x * x) / (width * width));
 	/* A shorter nose (noseTipScale < 1) gets a rounder tip: a narrow one read as pointed. */
 	const double round = 1 + 0.6 * (1 - s_.noseTipScale);
-	dz += ns * 0.0050 * gauss(x, y, 0, -0.032, 0.0060 * round, 0.0050 * round);  /* tip */
-	dz += ns * 0.0060 * gauss(ax, y, 0.0120, -0.039, 0.0042, 0.0042); /* alae */
+	/* The tip raised (noseTipLiftM) and the wings closer (noseBaseWidth): a low tip over a broad
+	 * base read as a flat nose. */
+	dz += ns * 0.0050 * gauss(x, y, 0, -0.032 + tl, 0.0060 * round, 0.0050 * round);  /* tip */
+	dz += ns * 0.0060 * gauss(ax, y, 0.0120 * nb, -0.039 + 0.5 * tl, 0.0042 * nb, 0.0042); /* alae */
 	dz += 0.0050 * rd * gauss(ax, y, 0.045, -0.019, 0.014, 0.012); /* cheekbones */
 	dz -= 0.0020 * gauss(ax, y, 0.030, -0.050, 0.008, 0.012); /* nasolabial hollow */
 	/* Under the cheekbone a shallow hollow, so the cheek's silhouette shows the bone (ada). */
 	dz -= 0.0050 * (rd - 1) * gauss(ax, y, 0.055, -0.047, 0.011, 0.010);
 	dz += 0.0045 * gauss(x, y, 0, ym, 0.030, 0.020);           /* muzzle */
-	dz += ls * 0.0040 * gauss(x, y, 0, ym + 0.0048, 0.019 * ls, 0.0042); /* upper lip */
+	/* Fuller lips (lipFullness) stand further out over a taller border: thin lips read as small
+	 * against the nose. */
+	dz += lf * ls * 0.0040 * gauss(x, y, 0, ym + 0.0048 * lf, 0.019 * ls, 0.0042 * lf); /* upper lip */
 	dz -= 0.0008 * gauss(x, y, 0, ym + 0.0115, 0.0028, 0.0045);            /* philtrum */
-	dz += ls * 0.0048 * gauss(x, y, 0, ym - 0.0058, 0.016 * ls, 0.0046); /* lower lip */
+	dz += lf * ls * 0.0048 * gauss(x, y, 0, ym - 0.0058 * lf, 0.016 * ls, 0.0046 * lf); /* lower lip */
 	dz -= 0.0012 * gauss(x, y, 0, ym, 0.022 * ls, 0.0009);                 /* lip line */
-	dz -= 0.0025 * gauss(x, y, 0, ym - 0.0165, 0.015, 0.0040);             /* mentolabial sulcus */
+	dz -= 0.0025 * gauss(x, y, 0, ym - 0.0165 - 0.004 * (lf - 1), 0.015, 0.0040); /* mentolabial sulcus */
 	dz += 0.0065 * gauss(x, y, 0, -0.099, 0.016 * s_.chinWidth, 0.011);    /* chin */
+	/* The chin brought forward to about the lower lip's vertical (a receding chin in profile). */
+	dz += s_.chinForwardM * gauss(x, y, 0, -0.100, 0.020 * s_.chinWidth, 0.013);
 	return dz;
 }
 
@@ -210,14 +218,14 @@ double HeadBuilder::upperLipY(double x) const
 {
 	const double mw = mouthHalfW_, ls = s_.lipScale, q = std::max(0.0, 1 - (x / mw) * (x / mw));
 	/* The bow's features span a few columns (about 3.5 mm apart over the mouth): narrower, it was jagged. */
-	return mouthY_ + 0.0080 * ls * std::pow(q, 0.55) - 0.0017 * gauss(x, 0, 0, 0, 0.0030 * ls, 1) +
+	return mouthY_ + 0.0080 * ls * s_.lipFullness * std::pow(q, 0.55) - 0.0017 * gauss(x, 0, 0, 0, 0.0030 * ls, 1) +
 	       0.0008 * gauss(std::fabs(x), 0, 0.0068 * ls, 0, 0.0036 * ls, 1);
 }
 
 double HeadBuilder::lowerLipY(double x) const
 {
 	const double mw = mouthHalfW_, q = std::max(0.0, 1 - (x / mw) * (x / mw));
-	return mouthY_ - 0.0095 * s_.lipScale * std::pow(q, 0.75);
+	return mouthY_ - 0.0095 * s_.lipScale * s_.lipFullness * std::pow(q, 0.75);
 }
 
 void HeadBuilder::buildSkin()
@@ -322,7 +330,7 @@ void HeadBuilder::openEyes()
 				return 0.0;
 			double inner = side == 0 ? 1 - t : t; /* 0 at the inner corner */
 			double shape = std::sin(kPi * std::pow(inner, upper ? 0.85 : 1.1));
-			return upper ? 0.0061 * es * std::pow(shape, 0.8) : 0.0036 * es * std::pow(shape, 1.1);
+			return upper ? 0.0061 * es * s_.eyeOpenScale * std::pow(shape, 0.8) : 0.0036 * es * std::pow(shape, 1.1);
 		};
 		auto shift = [&](uint32_t v, double dy, bool upper) {
 			double reach = upper ? 0.016 * es : 0.011 * es;
@@ -380,13 +388,13 @@ void HeadBuilder::colourSkin()
 			std::array<float, 3> col = s_.skinRgb;
 			Material m = Material::Skin;
 			col = mixRgb(col, s_.cheekRgb, 0.55 * gauss(ax, y, 0.046, -0.032, 0.015, 0.013));
-			col = mixRgb(col, s_.cheekRgb, 0.35 * gauss(x, y, 0, -0.030, 0.007, 0.008)); /* nose tip */
+			col = mixRgb(col, s_.cheekRgb, 0.35 * gauss(x, y, 0, -0.030 + s_.noseTipLiftM, 0.007, 0.008)); /* nose tip */
 			/* Painted occlusion where the lighting alone (no shadows) leaves the face flat: nostrils,
 			 * under the nose, the sides of the nose, the lid crease, under the lower lip and the chin. */
 			const std::array<float, 3> shade = mixRgb(s_.skinRgb, {0.10f, 0.04f, 0.03f}, 0.55);
-			const double ns = s_.noseScale;
-			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns, -0.0418, 0.0026 * ns, 0.0015));
-			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455, 0.009 * ns, 0.0022));
+			const double ns = s_.noseScale, nb = s_.noseBaseWidth, tl = s_.noseTipLiftM;
+			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns * nb, -0.0418 + 0.6 * tl, 0.0026 * ns * nb, 0.0015));
+			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.009 * ns * nb, 0.0022));
 			col = mixRgb(col, shade, 0.16 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
 			col = mixRgb(col, shade, 0.22 * gauss(ax, y, eyeX_, eyeY_ + 0.0095 * s_.eyeScale, 0.011 * s_.eyeScale, 0.0022));
 			/* The orbit, under the brow ridge and at the inner corner, where a socket lies in shadow
@@ -441,7 +449,10 @@ void HeadBuilder::colourSkin()
 				double bottom = hb - 0.008 * (1 - smoothstep(1.3, 2.4, ap)) + s_.napeRiseM * smoothstep(2.0, 3.0, ap);
 				double temple = hl - (hl - 0.030 * s_.headScale) * smoothstep(0.40, 1.00, ap) -
 						sweep * smoothstep(0.05, 0.45, ap) * (1 - smoothstep(0.75, 1.05, ap));
-				return temple + (bottom - temple) * smoothstep(0.95, 1.25, ap);
+				/* For ada set back (hairSideBackRad): in profile the bob's front edge beside the cheek
+				 * left a narrow strip of face. */
+				const double sb = s_.hairSideBackRad;
+				return temple + (bottom - temple) * smoothstep(0.95 + sb, 1.25 + sb, ap);
 			};
 			const double line = lineAt(aphi);
 			/* The distance to the hairline across the surface: where the line drops steeply beside
@@ -450,7 +461,7 @@ void HeadBuilder::colourSkin()
 			const double d = (y - line) / std::sqrt(1 + slope * slope);
 			/* Soft over the forehead, over a few rings (no grid steps); a crisper edge at the bob. */
 			const double fringe = sweep > 0 ? smoothstep(0.05, 0.45, aphi) * (1 - smoothstep(0.75, 1.05, aphi)) : 0.0;
-			const double side = smoothstep(0.8, 1.1, aphi), k = (1 - 0.4 * side) * (1 + 0.6 * fringe);
+			const double side = smoothstep(0.8 + s_.hairSideBackRad, 1.1 + s_.hairSideBackRad, aphi), k = (1 - 0.4 * side) * (1 + 0.6 * fringe);
 			/* The colour turns before the volume rises: a skin-coloured bulge read as a bald band. */
 			double hair = smoothstep(-0.005 * k, 0.003 * k, d);
 			double volume = smoothstep(-0.002 * k, 0.018 * k, d);
@@ -757,22 +768,31 @@ void HeadBuilder::liftMouthCorners()
 	}
 }
 
-/* A shorter lower face (the stylised head): compress heights below the eyes, smoothly. */
+/* Compress heights beyond y0 (below it for dir = -1, above for +1) by k, blended in over `blend`. */
+void HeadBuilder::compressHeights(double y0, double blend, double k, double dir)
+{
+	if (k == 1.0)
+		return;
+	for (V3 &p : pos_) {
+		const double reach = dir * (p[1] - y0);
+		if (reach <= 0)
+			continue;
+		/* y' = y0 + dir * the integral from y0 to y of the local scale (1 at y0, k past the blend). */
+		constexpr int kSteps = 32;
+		double acc = 0, h = reach / kSteps;
+		for (int i = 0; i < kSteps; ++i)
+			acc += h * (1 - (1 - k) * smoothstep(0.0, blend, (i + 0.5) * h));
+		p[1] = y0 + dir * acc;
+	}
+}
+
+/* A shorter lower face (pip, ada): compress heights below the eyes, smoothly. */
 void HeadBuilder::compressLowerFace()
 {
-	if (s_.lowerFaceScale == 1.0f)
-		return;
-	const double y0 = -0.018 * s_.headScale, blend = 0.015 * s_.headScale, k = s_.lowerFaceScale;
-	for (V3 &p : pos_) {
-		if (p[1] >= y0)
-			continue;
-		/* y' = y0 - the integral from y down to y0 of the local scale (1 at y0, k past the blend). */
-		constexpr int kSteps = 32;
-		double acc = 0, h = (y0 - p[1]) / kSteps;
-		for (int i = 0; i < kSteps; ++i)
-			acc += h * (1 - (1 - k) * smoothstep(y0, y0 - blend, y0 - (i + 0.5) * h));
-		p[1] = y0 - acc;
-	}
+	compressHeights(-0.018 * s_.headScale, 0.015 * s_.headScale, s_.lowerFaceScale, -1);
+	/* A lower skull (ada): a tall cranium over the face made the face look small. Above the
+	 * hairline's middle, so the forehead keeps its height. */
+	compressHeights(0.050 * s_.headScale, 0.020 * s_.headScale, s_.craniumScale, 1);
 }
 
 uint32_t HeadBuilder::nearestSkin(double x, double y) const
@@ -855,7 +875,7 @@ void HeadBuilder::pickLandmarks()
 		lm[27 + i] = take(nearestSkin(0, bridge[i] * (i ? ns : 1.0)));
 	const double nx[5] = {-0.0125, -0.0065, 0, 0.0065, 0.0125}, nyv[5] = {-0.041, -0.044, -0.046, -0.044, -0.041};
 	for (int i = 0; i < 5; ++i)
-		lm[31 + i] = take(nearestSkin(nx[i] * ns, nyv[i]));
+		lm[31 + i] = take(nearestSkin(nx[i] * ns * s_.noseBaseWidth, nyv[i]));
 	/* Mouth: outer lip borders 48..59, inner lip on the slit 60..67. */
 	const double mw = mouthHalfW_, ym = mouthY_;
 	lm[48] = take(nearestSkin(-mw - 0.0015, ym));
@@ -960,12 +980,21 @@ HeadStyle stylisedHeadStyle()
 	s.reliefDepth = 1.0f;
 	s.noseBridgeWidth = 1.0f;
 	s.foreheadSetbackM = 0.0f;
-	s.backDepthScale = 1.0f;
-	s.neckTilt = 0.0f;
 	s.chinWidth = 1.0f;
-	s.napeRiseM = 0.0f;
 	s.noseTipScale = 1.0f;
-	s.backHairScale = 1.0f;
+	/* Session 6: a smaller hair block behind, higher at the nape, and a neck that leans (pip's
+	 * profile read as a square box of hair on a vertical post). */
+	s.backDepthScale = 0.94f;
+	s.napeRiseM = 0.014f;
+	s.neckTilt = 0.22f;
+	s.backHairScale = 0.7f;
+	s.lipFullness = 1.0f;
+	s.noseBaseWidth = 1.0f;
+	s.noseTipLiftM = 0.0f;
+	s.chinForwardM = 0.0f;
+	s.craniumScale = 1.0f;
+	s.eyeOpenScale = 1.0f;
+	s.hairSideBackRad = 0.0f;
 	s.skinRgb = {0.75f, 0.52f, 0.40f};
 	s.cheekRgb = {0.85f, 0.36f, 0.32f};
 	s.lipRgb = {0.62f, 0.16f, 0.20f};

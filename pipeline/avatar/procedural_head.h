@@ -21,29 +21,36 @@ struct HeadStyle {
 	float headScale = 1.0f;
 	float widthScale = 1.0f;  /* x */
 	float jawWidth = 0.96f;   /* lower-face width factor */
-	float eyeScale = 1.07f;   /* eye opening and eyeball size (ada: 1.0 read as small eyes) */
+	float eyeScale = 1.15f;   /* eye opening and eyeball size (ada: 1.0, then 1.07, read as small eyes) */
 	float eyeSpacing = 1.0f;
 	float noseScale = 1.0f;
-	float lipScale = 1.0f;
-	float hairVolumeM = 0.010f; /* hair thickness over the crown */
+	float lipScale = 0.95f;   /* the mouth's width (and the lips', teeth's size; ada: 1 read as wide) */
+	float hairVolumeM = 0.008f; /* hair thickness over the crown (ada: 10 mm read as a helmet in profile) */
 	float hairlineY = 0.068f;   /* front hairline height above eye level */
 	float hairBottomY = -0.072f; /* the bob's lower edge at the sides and back (hides the ears) */
 	float hairFlare = 0.35f;     /* extra thickness towards the bob's edge, times hairVolumeM (ada: 0.6 read as a bell in profile) */
 	float fringeDropM = 0.011f;  /* a side-swept fringe lowers the hairline over the left forehead */
 	float browThickness = 1.5f;
-	float lowerFaceScale = 0.91f; /* height of the face below the eyes (ada: a shorter philtrum and chin) */
+	float lowerFaceScale = 0.88f; /* height of the face below the eyes (ada: a shorter philtrum and chin; 0.91 still read long) */
 	float irisScale = 1.15f;     /* iris and pupil angular size (ada: 1.0 showed much white) */
 	float neckWidth = 0.74f;     /* neck width over the jaw width (ada: 0.62 read as too thin, 0.80 as thick) */
 	float mouthCornerLiftM = 0.0008f; /* a resting smile */
 	float reliefDepth = 1.4f;     /* brow ridge, eye sockets and cheekbones: the face's depth in profile */
 	float noseBridgeWidth = 1.35f; /* the nose ridge's width at the bridge */
 	float foreheadSetbackM = 0.010f; /* the forehead slopes back above the brows by up to this much */
-	float backDepthScale = 0.90f;    /* the skull's depth behind the ears (the hair made it a helmet) */
+	float backDepthScale = 0.85f;    /* the skull's depth behind the ears (ada: 0.92, 0.90 still read as a helmet) */
 	float napeRiseM = 0.020f;        /* the bob's edge higher at the nape than at the sides */
-	float neckTilt = 0.20f;          /* the neck's forward lean (z per y) */
+	float neckTilt = 0.32f;          /* the neck's forward lean (z per y; ada: 0.20 read as a vertical post) */
 	float chinWidth = 1.25f;         /* the chin's width (a narrow chin made the face long) */
 	float noseTipScale = 0.8f;       /* the nose's projection towards the tip (ada: 1 read as long and pointed) */
 	float backHairScale = 0.5f;      /* the hair's thickness behind the ears (ada: a large mass in profile) */
+	float lipFullness = 1.3f;        /* the lips' height and projection (ada: 1 read as thin lips against the nose) */
+	float noseBaseWidth = 0.82f;     /* the nose wings' and nostrils' spread (ada: 1 read as a broad, flat base) */
+	float noseTipLiftM = 0.0025f;    /* the nose tip and its underside raised (a tip that turns up a little) */
+	float chinForwardM = 0.008f;     /* the chin brought forward (ada: a receding chin in profile) */
+	float eyeOpenScale = 1.15f;      /* the lids' opening, on top of eyeScale (ada: the lids covered much of the iris) */
+	float hairSideBackRad = 0.20f;   /* the bob's front edge beside the cheeks set back (ada: in profile it hid the cheek) */
+	float craniumScale = 0.80f;      /* height of the skull above the forehead (ada: a tall skull made the face small) */
 	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
 	std::array<float, 3> cheekRgb{0.66f, 0.33f, 0.27f};
 	std::array<float, 3> lipRgb{0.52f, 0.19f, 0.17f};
