@@ -389,6 +389,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--pose-far-nostril-deg", options.poseAnchorFarNostrilDeg,
 		       "turned further than this, the far nostrils leave the pose anchor's fit (0: never)");
 	app.add_option("--min-span-fraction", options.expression.minSpanFraction, "a learned span never below this share of the prior's");
+	app.add_option("--rest-side-min-span-fraction", options.expression.restSideMinSpanFraction,
+		       "the same beyond a unidirectional measurement's rest (the eyelid's eyeWide side)");
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
@@ -466,6 +468,12 @@ int analyze(int argc, char **argv)
 		     "the head-frame corner heights and half widths only on a turned face (the default), or always");
 	app.add_option("--refined-corner-jaw-factor", options.definitions.refinedCornerJawFactor,
 		       "the same for a mouth corner refined from the image");
+	app.add_option("--lid-head-weight", options.definitions.lidHeadWeight,
+		       "eyelids: on a turned face this share of p28 as their reference is replaced by the head frame (0: before session 6)");
+	app.add_option("--brow-head-weight", options.definitions.browHeadWeight,
+		       "brows: on a turned face this share of the nose reference is replaced by the head frame (0: before session 6)");
+	app.add_option("--upper-lip-head-weight", options.definitions.upperLipHeadWeight,
+		       "upper lip: on a turned face this share of p33 as its reference is replaced by the head frame (0: before session 6)");
 	app.add_flag("!--half-width-from-p33", options.definitions.halfWidthFromHead,
 		     "ablation: the mouth's half widths against p33 (the default: the head frame's mid-plane)");
 	app.add_flag("--lip-refine-both", options.lips.bothCorners,

@@ -200,8 +200,10 @@ void ExpressionEstimator::estimateRanges() noexcept
 			rest = p.rest, low = p.lowSpan, high = p.highSpan;
 		}
 		/* Never trust a span narrower than part of the population's: it would amplify noise. */
-		low = std::max(low, options_.minSpanFraction * p.lowSpan);
-		high = std::max(high, options_.minSpanFraction * p.highSpan);
+		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : options_.minSpanFraction;
+		const float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : options_.minSpanFraction;
+		low = std::max(low, lowFraction * p.lowSpan);
+		high = std::max(high, highFraction * p.highSpan);
 		rest = lerp(p.rest, rest, a);
 		low = lerp(p.lowSpan, low, a);
 		high = lerp(p.highSpan, high, a);

@@ -53,6 +53,10 @@ struct ExpressionOptions {
 	float ownWeightStart = 30.0f;  /* sample weight before which only the prior counts (~1 s at 30 fps) */
 	float ownWeightFull = 150.0f;  /* sample weight from which only the person's own ranges count (~5 s) */
 	float minSpanFraction = 0.6f;  /* a learned span never shrinks below this share of the prior span */
+	/* The same for the far side of a unidirectional measurement's rest (the eyelid's high side: eyeWide). A
+	 * person rarely goes there, so its learned end is the jitter around rest, and 0.6 of the prior read a
+	 * lid 2.5 % of the inner eye distance above rest as eyeWide 0.2 (three_people, session 6). */
+	float restSideMinSpanFraction = 1.0f;
 	float deadZone = 0.06f;        /* normalised values below this read as 0 (landmark noise at rest) */
 	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */

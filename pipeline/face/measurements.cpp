@@ -34,13 +34,16 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* Brows against a reference that does not move with the eyes (MeasurementDefinitions), or the top of
 	 * the nose bridge (27), not the eye corners: dlib drags the eye corners down when the eyes close, which
 	 * read as raised brows on every blink. */
+	const auto &g = genericFace68();
 	float bridge = P(27).y();
 	if (defs.browRigidReference) {
-		const auto &g = genericFace68();
 		const float k = defs.browNoseTipWeight;
 		bridge = k * P(30).y() + (g[27].y() - k * g[30].y());
 	}
-	const Eigen::Vector2f browRef(P(27).x(), bridge);
+	/* On a turned face the nose wanders against the brows (MeasurementDefinitions::browHeadWeight). */
+	Eigen::Vector2f browRef(P(27).x(), bridge);
+	browRef += defs.browHeadWeight * mouth.yawWeight * (Eigen::Vector2f(g[27].x(), g[27].y()) - browRef);
+	bridge = browRef.y();
 	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
 	set(Measurement::BrowEyeL, defs.browDistance ? (browL - browRef).norm() : browL.y() - bridge);
 	set(Measurement::BrowEyeR, defs.browDistance ? (browR - browRef).norm() : browR.y() - bridge);
@@ -51,7 +54,8 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
 	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.87 -> 0.94, docs/ACCURACY.md). */
 	if (defs.upperLidFromBridge) {
-		const float lidRef = P(28).y();
+		float lidRef = P(28).y();
+		lidRef += defs.lidHeadWeight * mouth.yawWeight * (g[28].y() - lidRef);
 		set(Measurement::EyelidL, 0.5f * (P(43).y() + P(44).y()) - lidRef);
 		set(Measurement::EyelidR, 0.5f * (P(37).y() + P(38).y()) - lidRef);
 	} else {
@@ -62,7 +66,6 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	set(Measurement::NostrilR, P(39).y() - P(31).y());
 	/* The head-frame references are the generic face's own values, so that its neutral face measures the
 	 * same either way (the priors stay). */
-	const auto &g = genericFace68();
 	const float head = defs.mouthHeadAtYawOnly ? mouth.yawWeight : 1.0f;
 	auto cornerRef = [&](float refined) {
 		const float line = lipLine.y();
@@ -78,8 +81,9 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	set(Measurement::HalfWidthL, P(54).x() - midX);
 	set(Measurement::HalfWidthR, midX - P(48).x());
 	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());
-	set(Measurement::UpperLipL, P(33).y() - P(52).y());
-	set(Measurement::UpperLipR, P(33).y() - P(50).y());
+	const float noseBase = P(33).y() + defs.upperLipHeadWeight * mouth.yawWeight * (g[33].y() - P(33).y());
+	set(Measurement::UpperLipL, noseBase - P(52).y());
+	set(Measurement::UpperLipR, noseBase - P(50).y());
 	return true;
 }
 

@@ -91,6 +91,19 @@ struct MeasurementDefinitions {
 	/* Both head-frame references only on a turned face, blended in by MouthState::yawWeight: facing the
 	 * camera the landmark references lose no pose error and score better (docs/ACCURACY.md, session 5). */
 	bool mouthHeadAtYawOnly = true;
+	/*
+	 * The nose as a reference only facing the camera (session 6): on a turned face dlib's nose (27-33) jumps
+	 * by 2-3 mm against the eyes and brows between neutral frames (yaw_left frame 208: p28 2.5 mm down, the
+	 * upper lids still), which read as eyeWide on both eyes, the brows moving and mouthUpperUp. These move
+	 * each reference (the lids' p28, the brows' nose reference, the upper lip's p33) to its generic-face
+	 * height in the head frame, blended in by this weight times MouthState::yawWeight, like the mouth's
+	 * (0: the nose at every yaw, before session 6). The lids take half: the whole head frame cost the far
+	 * blink at -25 deg 0.05 in r (the pose's own error); the brows none: the head frame moved their false
+	 * activations between the brows and cost browInnerUp / browDown cells at yaw (docs/ACCURACY.md).
+	 */
+	float lidHeadWeight = 0.5f;
+	float browHeadWeight = 0.0f;
+	float upperLipHeadWeight = 1.0f;
 };
 
 /** \brief Per frame: how the mouth corners were found and how far the head is turned. */

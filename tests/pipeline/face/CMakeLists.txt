@@ -18,3 +18,5 @@ facekiosk_add_test(test-face-brow-refiner SOURCES test_brow_refiner.cpp LIBS fac
 # The mouth corners refined from the lip colour, on constructed images (unit).
 facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
 	LABELS unit)
+# The nose as a reference only facing the camera (session 6), and eyeWide on a real wide eye.
+facekiosk_add_test(test-face-nose-reference SOURCES test_nose_reference.cpp LIBS facekiosk_pipeline LABELS unit)
