@@ -988,7 +988,7 @@ HeadStyle stylisedHeadStyle()
 	s.napeRiseM = 0.014f;
 	s.neckTilt = 0.22f;
 	s.backHairScale = 0.7f;
-	s.lipFullness = 1.0f;
+	s.lipFullness = 1.2f; /* session 6: her thin lips read as a line in the smile */
 	s.noseBaseWidth = 1.0f;
 	s.noseTipLiftM = 0.0f;
 	s.chinForwardM = 0.0f;

@@ -42,7 +42,7 @@ struct HeadStyle {
 	float napeRiseM = 0.020f;        /* the bob's edge higher at the nape than at the sides */
 	float neckTilt = 0.32f;          /* the neck's forward lean (z per y; ada: 0.20 read as a vertical post) */
 	float chinWidth = 1.25f;         /* the chin's width (a narrow chin made the face long) */
-	float noseTipScale = 0.8f;       /* the nose's projection towards the tip (ada: 1 read as long and pointed) */
+	float noseTipScale = 0.74f;      /* the nose's projection towards the tip (ada: 1, then 0.8, read as long and pointed in profile) */
 	float backHairScale = 0.5f;      /* the hair's thickness behind the ears (ada: a large mass in profile) */
 	float lipFullness = 1.3f;        /* the lips' height and projection (ada: 1 read as thin lips against the nose) */
 	float noseBaseWidth = 0.82f;     /* the nose wings' and nostrils' spread (ada: 1 read as a broad, flat base) */
