@@ -17,9 +17,10 @@ namespace facekiosk::pipeline {
  * the vertex shader (Renderer::setMorphTargets). docs/PERFORMANCE.md compares them. */
 enum class MixMode { Cpu, Gpu };
 
-/** \brief The renderer set-up of avatars: straight into the output buffer, back faces culled (the
- * procedural heads are closed and wound outwards; an imported mesh that is not can pass {}). */
-inline constexpr RendererOptions kAvatarRendererOptions{.readBack = false, .cullBackFaces = true};
+/** \brief The renderer set-up of avatars: back faces culled (the procedural heads are closed and wound
+ * outwards; an imported mesh that is not can pass {}), each run drawn in two parts so that binning
+ * overlaps rasterising (measured faster than one draw straight into the output buffer: docs/PERFORMANCE.md). */
+inline constexpr RendererOptions kAvatarRendererOptions{.readBack = false, .cullBackFaces = true, .drawSplits = 2};
 
 /**
  * \brief Draws one avatar each frame: blendshape mixing on the CPU (sparse deltas, normals mixed the

@@ -32,7 +32,7 @@ namespace {
 	X(glClearBufferfv) X(glClearColor) X(glCompileShader) X(glCreateProgram) X(glCreateShader) \
 	X(glDeleteBuffers) X(glDeleteFramebuffers) X(glDeleteProgram) X(glDeleteRenderbuffers) \
 	X(glDeleteShader) X(glDeleteVertexArrays) X(glDepthFunc) X(glDisable) X(glDrawBuffers) \
-	X(glDrawElements) X(glEnable) X(glEnableVertexAttribArray) X(glFinish) X(glFramebufferRenderbuffer) \
+	X(glDrawElements) X(glEnable) X(glEnableVertexAttribArray) X(glFinish) X(glFlush) X(glFramebufferRenderbuffer) \
 	X(glGenBuffers) X(glGenFramebuffers) X(glGenRenderbuffers) X(glGenVertexArrays) X(glGetError) \
 	X(glGetProgramInfoLog) X(glGetProgramiv) X(glGetShaderInfoLog) X(glGetShaderiv) X(glGetString) \
 	X(glGetUniformLocation) X(glLinkProgram) X(glPixelStorei) X(glReadBuffer) X(glReadPixels) \
@@ -298,6 +298,7 @@ private:
 	std::vector<std::array<float, 3>> normalScratch_;
 	bool directOutput_ = true; /* RendererOptions::readBack = false */
 	bool cullBackFaces_ = false;
+	int drawSplits_ = 0;
 };
 
 std::unique_ptr<OsmesaRenderer> OsmesaRenderer::create(int maxWidth, int maxHeight, const RendererOptions &options)
@@ -305,6 +306,11 @@ std::unique_ptr<OsmesaRenderer> OsmesaRenderer::create(int maxWidth, int maxHeig
 	std::unique_ptr<OsmesaRenderer> r(new OsmesaRenderer());
 	r->directOutput_ = !options.readBack;
 	r->cullBackFaces_ = options.cullBackFaces;
+	if (options.drawSplits < 0 || options.drawSplits > 64) {
+		log().error("renderer: drawSplits {} out of range (0 to 64)", options.drawSplits);
+		return nullptr;
+	}
+	r->drawSplits_ = options.drawSplits;
 	if (r->init(maxWidth, maxHeight) < 0)
 		return nullptr;
 	return r;
@@ -695,10 +701,11 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 	 * Colour only: draw straight into the caller's buffer, bound as OSMesa's default framebuffer
 	 * (the flush at glFinish is the one copy; no FBO, no glReadPixels). OSMesa's default y-up rows
 	 * put GL row 0 first in memory, which the flipped projection makes the image's top row.
-	 * With metric depth: the FBO with its R32F attachment, read back.
+	 * With metric depth, or with split draws (whose flushes must not copy out a partial frame): the
+	 * FBO, read back.
 	 */
 	const bool wantDepth = !out.depthM.empty();
-	const bool direct = !wantDepth && directOutput_;
+	const bool direct = !wantDepth && directOutput_ && drawSplits_ == 0;
 	if (direct) {
 		if (!OSMesaMakeCurrent(context_, out.rgba.data(), GL_UNSIGNED_BYTE, cam.width, cam.height)) {
 			log().error("renderer: OSMesaMakeCurrent on the output buffer failed");
@@ -755,8 +762,18 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 				gl_.glEnable(GL_CULL_FACE);
 			else
 				gl_.glDisable(GL_CULL_FACE);
-			gl_.glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
-					   reinterpret_cast<const void *>(static_cast<size_t>(first) * sizeof(uint32_t)));
+			if (drawSplits_ == 0) {
+				gl_.glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
+						   reinterpret_cast<const void *>(static_cast<size_t>(first) * sizeof(uint32_t)));
+				continue;
+			}
+			/* Each part goes to the rasteriser threads while the next is shaded and binned. */
+			const GLsizei part = (count / 3 + drawSplits_ - 1) / drawSplits_ * 3;
+			for (GLsizei done = 0; done < count; done += part) {
+				gl_.glDrawElements(GL_TRIANGLES, std::min(part, count - done), GL_UNSIGNED_INT,
+						   reinterpret_cast<const void *>(static_cast<size_t>(first + done) * sizeof(uint32_t)));
+				gl_.glFlush();
+			}
 		}
 		gl_.glDisable(GL_CULL_FACE);
 	}

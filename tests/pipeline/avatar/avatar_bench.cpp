@@ -119,8 +119,10 @@ BENCHMARK(BM_Mix67)->Unit(benchmark::kMicrosecond);
 
 /*
  * One frame: new weights and pose, mix, upload, draw, RGBA out. The third argument: 0 the default
- * (CPU mixing, back faces culled, drawn straight into the output buffer); 1 the same with GPU mixing
- * (vertex shader); 2 the default but FBO + glReadPixels; 3 the default without culling.
+ * (CPU mixing, back faces culled, each run drawn in two flushed parts into the FBO and read back:
+ * kAvatarRendererOptions); 1 the same with GPU mixing (vertex shader); 2 FBO + glReadPixels with one
+ * draw per run; 3 the default without culling; 4 one draw per run straight into the output buffer
+ * (the default until session 6).
  */
 void BM_RenderFrame(benchmark::State &state)
 {
@@ -129,6 +131,8 @@ void BM_RenderFrame(benchmark::State &state)
 	RendererOptions options = kAvatarRendererOptions;
 	options.readBack = mode == 2;
 	options.cullBackFaces = mode != 3;
+	if (mode == 2 || mode == 4)
+		options.drawSplits = 0;
 	auto r = AvatarRenderer::create(ada(), w, h, mode == 1 ? MixMode::Gpu : MixMode::Cpu, options);
 	if (!r) {
 		state.SkipWithError("no renderer");
@@ -157,6 +161,8 @@ BENCHMARK(BM_RenderFrame)
 	->Args({640, 480, 2})
 	->Args({1280, 720, 3})
 	->Args({640, 480, 3})
+	->Args({1280, 720, 4})
+	->Args({640, 480, 4})
 	->Unit(benchmark::kMillisecond);
 
 /* The same frame with unchanged weights (no mixing, no upload): the draw alone, CPU-mixing mode. */

@@ -137,13 +137,19 @@ TEST(AvatarRender, GpuMixingAndReadBackMatchTheDefaultPath)
 	auto gpu = AvatarRenderer::create(ada(), kW, kH, MixMode::Gpu);
 	RendererOptions readBack = kAvatarRendererOptions;
 	readBack.readBack = true;
+	readBack.drawSplits = 0;
 	auto fbo = AvatarRenderer::create(ada(), kW, kH, MixMode::Cpu, readBack);
 	auto twoSided = AvatarRenderer::create(ada(), kW, kH, MixMode::Cpu, RendererOptions{});
-	ASSERT_TRUE(cpu && gpu && fbo && twoSided);
-	std::vector<uint8_t> a(kW * kH * 4), b(kW * kH * 4), c(kW * kH * 4), d(kW * kH * 4), neutral(kW * kH * 4);
+	/* One draw per run straight into the output buffer: the default before the split draws. */
+	RendererOptions oneDraw = kAvatarRendererOptions;
+	oneDraw.drawSplits = 0;
+	auto direct = AvatarRenderer::create(ada(), kW, kH, MixMode::Cpu, oneDraw);
+	ASSERT_TRUE(cpu && gpu && fbo && twoSided && direct);
+	std::vector<uint8_t> a(kW * kH * 4), b(kW * kH * 4), c(kW * kH * 4), d(kW * kH * 4), e(kW * kH * 4);
+	std::vector<uint8_t> neutral(kW * kH * 4);
 	ASSERT_EQ(cpu->render(neutral), 0);
 	for (bool mirror : {false, true}) {
-		for (AvatarRenderer *r : {cpu.get(), gpu.get(), fbo.get(), twoSided.get()}) {
+		for (AvatarRenderer *r : {cpu.get(), gpu.get(), fbo.get(), twoSided.get(), direct.get()}) {
 			r->setWeights(expression());
 			r->setHeadPose(mirror ? -0.4f : 0.2f, -0.05f, 0.03f, {0, 0, 0});
 			r->setMirror(mirror);
@@ -152,10 +158,12 @@ TEST(AvatarRender, GpuMixingAndReadBackMatchTheDefaultPath)
 		ASSERT_EQ(gpu->render(b), 0);
 		ASSERT_EQ(fbo->render(c), 0);
 		ASSERT_EQ(twoSided->render(d), 0);
+		ASSERT_EQ(direct->render(e), 0);
 		const double change = meanAbsDiff(a, neutral);
 		EXPECT_GT(change, 2.0) << "the expression and pose change the picture";
 		EXPECT_LT(meanAbsDiff(a, b), 0.05 * change) << "GPU mixing draws what CPU mixing draws";
-		EXPECT_LT(meanAbsDiff(a, c), 0.01) << "straight into the buffer = FBO + glReadPixels";
+		EXPECT_LT(meanAbsDiff(a, c), 0.01) << "split draws = one draw per run, FBO + glReadPixels";
+		EXPECT_LT(meanAbsDiff(a, e), 0.01) << "split draws = one draw per run straight into the buffer";
 		/* Culling back faces hides nothing that shows: every one-sided surface faces outwards. */
 		EXPECT_LT(meanAbsDiff(a, d), 0.01) << "mirror " << mirror;
 	}

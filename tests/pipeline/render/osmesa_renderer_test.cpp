@@ -295,6 +295,39 @@ TEST(OsmesaRenderer, RejectsBadInput)
 	std::vector<uint8_t> small(10);
 	EXPECT_LT(r->render(p, std::span(&it, 1), {small, {}}), 0);
 	EXPECT_EQ(createRenderer(0, 10), nullptr);
+	EXPECT_EQ(createRenderer(64, 48, RendererOptions{.drawSplits = -1}), nullptr);
+	EXPECT_EQ(createRenderer(64, 48, RendererOptions{.drawSplits = 65}), nullptr);
+}
+
+/* Split draws (flushed part by part, FBO + read-back) draw what one draw per run draws, colour and depth. */
+TEST(OsmesaRenderer, SplitDrawsMatchOneDraw)
+{
+	RenderParams p;
+	p.camera = {160, 120, 150, 150, 80, 60, 0.1f, 10.0f};
+	std::vector<Frame> frames;
+	for (int splits : {0, 3}) {
+		auto r = createRenderer(160, 120, RendererOptions{.drawSplits = splits});
+		ASSERT_NE(r, nullptr);
+		const int near = r->addMesh(square(-0.05f, 0, -1.0f, 0.1f, {1, 0, 0}));
+		const int far = r->addMesh(square(0.05f, 0.02f, -1.2f, 0.15f, {0, 1, 0}));
+		ASSERT_GE(near, 0);
+		ASSERT_GE(far, 0);
+		const DrawItem items[2] = {at(near, 0, 0, 0), at(far, 0, 0, 0)};
+		for (bool depth : {false, true}) {
+			frames.emplace_back(p.camera);
+			RenderOutput out = frames.back().out();
+			if (!depth)
+				out.depthM = {};
+			ASSERT_EQ(r->render(p, items, out), 0);
+		}
+	}
+	EXPECT_EQ(frames[0].rgba, frames[2].rgba) << "colour only";
+	EXPECT_EQ(frames[1].rgba, frames[3].rgba) << "with depth";
+	EXPECT_EQ(frames[1].depth, frames[3].depth);
+	EXPECT_EQ(frames[0].rgba, frames[1].rgba);
+	/* Both squares show: the near one in front, the far one beside it. */
+	EXPECT_GT(frames[2].rgba[(60 * 160 + 80 - 20) * 4 + 0], 100);
+	EXPECT_GT(frames[2].rgba[(60 * 160 + 80 + 20) * 4 + 1], 100);
 }
 
 } /* namespace */
