@@ -395,6 +395,10 @@ int analyze(int argc, char **argv)
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
 	app.add_option("--noise-floor", options.expression.noiseFloor,
 		       "the noise estimate never below this share of the prior range (0: the way before session 5)");
+	app.add_option("--occlusion-hold-frames", options.expression.occlusionHoldFrames,
+		       "an occluded measurement keeps its value this many frames, then relaxes towards rest");
+	app.add_option("--occlusion-relax-frames", options.expression.occlusionRelaxFrames,
+		       "time constant of that relaxation in frames (0: hold as long as the occlusion lasts, before session 6)");
 	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,
 		     "ablation: a noise dead zone wider than the span reads a value beyond the range as 0 (before session 4)");
 	app.add_option("--far-side-start-deg", options.expression.farSideStartDeg,

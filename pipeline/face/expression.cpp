@@ -133,6 +133,7 @@ void ExpressionEstimator::reset()
 	noise_.fill(0.0f);
 	last_.fill(0.0f);
 	smoothed_.fill(0.0f);
+	heldFrames_.fill(0);
 	weights_.fill(0.0f);
 	raw_.fill(0.0f);
 	frames_ = 0;
@@ -254,9 +255,15 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		estimateRanges();
 	++frames_;
 
+	const float relax = options_.occlusionRelaxFrames > 0.0f ? std::exp(-1.0f / options_.occlusionRelaxFrames) : 1.0f;
 	for (int i = 0; i < kMeasurementCount; ++i) {
-		if (held(i))
-			continue; /* its normalised value stays the last one seen */
+		if (held(i)) {
+			/* The last value seen, then towards rest (ExpressionOptions::occlusionRelaxFrames). */
+			if (++heldFrames_[size_t(i)] > options_.occlusionHoldFrames)
+				normalised_[size_t(i)] *= relax;
+			continue;
+		}
+		heldFrames_[size_t(i)] = 0;
 		const Range &r = ranges_[size_t(i)];
 		const float raw = m[size_t(i)];
 		/* Noise: frame-to-frame steps of a still face are landmark jitter; sigma = 0.886 E|step| for

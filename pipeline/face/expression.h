@@ -77,6 +77,13 @@ struct ExpressionOptions {
 	bool farSideBlend = false;       /* a far bilateral shape becomes v * own + (1 - v) * near (off: it loses) */
 	bool farSideDampLateral = true;  /* mouthLeft/Right scaled by v: a turned face's mouth centre is biased */
 	float farSideSampleMinVisibility = 0.0f; /* below this v the far side adds no range samples (0: off) */
+	/* A held (occluded) measurement keeps its last value for occlusionHoldFrames, bridging a hand that
+	 * passes in front of the face, then relaxes towards rest with this time constant: a visitor who keeps a
+	 * hand over their face is most likely not holding an expression behind it, and an avatar frozen in a
+	 * raised brow for seconds looks broken (hand_occlusion.json read browInnerUp_R 0.74 for 1.5 s).
+	 * occlusionRelaxFrames 0: hold for as long as the occlusion lasts (the way before session 6). */
+	int occlusionHoldFrames = 15;     /* 0.5 s at 30 fps */
+	float occlusionRelaxFrames = 6.0f; /* time constant, 0.2 s at 30 fps */
 
 	/** \brief The population prior for these measurement definitions (ICT-FaceKit's generic face). */
 	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs(
@@ -101,7 +108,7 @@ public:
 	/**
 	 * \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. The
 	 * measurements whose bit is set in `heldMask` (bit i = Measurement i; e.g. occluded by a hand) add no
-	 * sample and keep their last normalised value. `yawDeg` is the head's yaw (> 0: the subject's left side
+	 * sample and keep their last normalised value for occlusionHoldFrames, then relax towards rest. `yawDeg` is the head's yaw (> 0: the subject's left side
 	 * turned away), for the far-side options.
 	 */
 	void update(const Measurements &m, float sampleWeight, uint32_t heldMask = 0, float yawDeg = 0.0f) noexcept;
@@ -124,6 +131,7 @@ private:
 	std::array<Range, kMeasurementCount> ranges_{};
 	std::array<float, kMeasurementCount> normalised_{};
 	std::array<float, kMeasurementCount> noise_{}, last_{}, smoothed_{};
+	std::array<int, kMeasurementCount> heldFrames_{}; /* consecutive frames each measurement has been held */
 	/* RunningMinMax / MedianDecay state */
 	std::array<float, kMeasurementCount> runMin_{}, runMax_{}, runMedian_{};
 	std::vector<Sample> scratch_;

@@ -42,7 +42,8 @@ struct FacePipelineOptions {
 	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
 	/* Occlusion (a hand): a brow, eye or mouth landmark whose depth lies this far in front of the face's
 	 * median is on an occluder; with occludedLandmarks of them, every measurement is held this frame,
-	 * neither sampled nor updated, so the weights keep their last values (0: off). */
+	 * neither sampled nor updated, so the weights keep their last values, and after
+	 * ExpressionOptions::occlusionHoldFrames relax towards rest (0: off). */
 	float occluderInFrontMm = 40.0f;
 	int occludedLandmarks = 2;
 	/* The ICP reference's frame comes from the generic head's fit at the first frame; the generic face's

@@ -245,7 +245,7 @@ void occludeTheOpenMouth(bool hold, float *jawBefore, float *jawDuring)
 	s.occluderMm = 480; /* the face's surface is at about 0.6 m: a hand 12 cm in front of it */
 	s.detector_->mouthOpenM = 0.0f;
 	const FaceResult *r = nullptr;
-	for (int i = 0; i < 10; ++i)
+	for (int i = 0; i < options.expression.occlusionHoldFrames; ++i) /* after it, the weights relax */
 		r = &s.step();
 	ASSERT_EQ(r->personCount, 1);
 	*jawDuring = r->people[0].weights[jaw];

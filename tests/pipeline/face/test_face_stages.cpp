@@ -266,9 +266,9 @@ struct JawTraining {
 	ExpressionEstimator e;
 	Measurements closed{}, open{};
 	const size_t jaw = *blendshapeIndex("jawOpen");
-	JawTraining()
+	explicit JawTraining(const ExpressionOptions &options = {})
 	{
-		e.configure(ExpressionOptions{});
+		e.configure(options);
 		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &closed));
 		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.03f), &open));
 		for (int i = 0; i < 300; ++i)
@@ -303,7 +303,7 @@ TEST(Expression, HeldMeasurementsKeepTheirWeightAndAddNoSamples)
 	ASSERT_GT(before, 0.8f);
 	const double weightBefore = e.sampleSet(Measurement::MouthOpen).totalWeight();
 	/* An occluder over the face: what dlib reports there (here: a closed mouth) must not move the weight. */
-	for (int i = 0; i < 10; ++i)
+	for (int i = 0; i < ExpressionOptions{}.occlusionHoldFrames - 1; ++i) /* within the hold (then it relaxes) */
 		e.update(closed, 0.9f, kAllMeasurements);
 	EXPECT_NEAR(e.weights()[jaw], before, 0.01f); /* the output smoothing still settles */
 	EXPECT_EQ(e.sampleSet(Measurement::MouthOpen).totalWeight(), weightBefore);
@@ -313,6 +313,39 @@ TEST(Expression, HeldMeasurementsKeepTheirWeightAndAddNoSamples)
 	for (int i = 0; i < 5; ++i)
 		e.update(closed, 0.9f);
 	EXPECT_LT(e.weights()[jaw], 0.1f);
+}
+
+/* A hand kept over the face: after the hold the weights relax to rest, or with occlusionRelaxFrames 0
+ * hold for as long as the occlusion lasts. Either way the occluded frames add no samples. */
+TEST(Expression, ALongOcclusionRelaxesTowardsRest)
+{
+	for (const float relaxFrames : {6.0f, 0.0f}) {
+		SCOPED_TRACE(relaxFrames > 0.0f ? "relaxing" : "holding (before session 6)");
+		ExpressionOptions o;
+		o.occlusionRelaxFrames = relaxFrames;
+		JawTraining t(o);
+		auto &[e, closed, open, jaw] = t;
+		for (int i = 0; i < 5; ++i)
+			e.update(open, 0.9f);
+		const float before = e.weights()[jaw];
+		ASSERT_GT(before, 0.8f);
+		for (int i = 0; i < o.occlusionHoldFrames; ++i)
+			e.update(closed, 0.9f, kAllMeasurements);
+		EXPECT_NEAR(e.weights()[jaw], before, 0.01f); /* bridged: a hand passing in front */
+		/* 0.67 s more behind the hand */
+		for (int i = 0; i < 20; ++i)
+			e.update(closed, 0.9f, kAllMeasurements);
+		if (relaxFrames > 0.0f)
+			EXPECT_LT(e.weights()[jaw], 0.1f);
+		else
+			EXPECT_NEAR(e.weights()[jaw], before, 0.01f);
+		/* Held again after a visible frame: the hold starts anew. */
+		for (int i = 0; i < 5; ++i)
+			e.update(open, 0.9f);
+		for (int i = 0; i < o.occlusionHoldFrames; ++i)
+			e.update(closed, 0.9f, kAllMeasurements);
+		EXPECT_GT(e.weights()[jaw], 0.8f);
+	}
 }
 
 /* Jitter inflates the noise estimate until its dead zone is wider than the span; a measurement beyond the
