@@ -474,12 +474,19 @@ int analyze(int argc, char **argv)
 		       "lip refiner: EMA rate of the refined corner's mean displacement, taken off (0: the refined point itself)");
 	app.add_option("--lip-start-deg", options.lips.startDeg, "lip refiner: |yaw| (deg) from which the far corner is refined");
 	app.add_option("--lip-full-deg", options.lips.fullDeg, "lip refiner: |yaw| (deg) from which the far corner is refined fully");
+	bool noPoseBias = false;
+	app.add_flag("--no-pose-bias", noPoseBias,
+		     "keep the neutral bias at the head's yaw, pitch and size in the measurements (before session 6; refitting needs it)");
+	app.add_flag("!--no-pose-bias-pose", options.poseBias.pose, "ablation: no yaw and pitch terms of the bias model");
+	app.add_flag("!--no-pose-bias-size", options.poseBias.size, "ablation: no face size terms of the bias model");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {
 		return app.exit(e) ? 2 : 0;
 	}
 	applyAblation(ablation, &options);
+	if (noPoseBias)
+		options.poseBias.pose = options.poseBias.size = false;
 	options.expression.measurements = pl::ExpressionOptions::defaultMeasurementConfigs(options.definitions);
 	options.liftOnModel = lift == "model";
 

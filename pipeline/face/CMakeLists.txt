@@ -16,6 +16,7 @@ target_sources(facekiosk_pipeline PRIVATE
 	icp.cpp
 	lip_refiner.cpp
 	measurements.cpp
+	pose_bias.cpp
 	sample_set.cpp)
 target_include_directories(facekiosk_pipeline SYSTEM PUBLIC ${FLANN_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 # dlib.pc lists BLAS/LAPACK as bare paths, which CMake puts before the objects: name them again.

@@ -265,6 +265,7 @@ struct FacePipeline::Impl {
 	void updateAnchor(Track &t) noexcept;
 	void refineAnchorBySymmetry(Track &t) noexcept;
 	bool liftWithPnp(Track &t) noexcept;
+	void correctBias(Track &t, float innerEyeM) const noexcept;
 	void detectNewFacesRgb() noexcept;
 	void fixSelection() noexcept;
 };
@@ -766,6 +767,15 @@ bool FacePipeline::Impl::liftWithPnp(Track &t) noexcept
 	return true;
 }
 
+/* The neutral bias at the reported pose (what analyze writes) and the face's size in pixels (pose_bias.h). */
+void FacePipeline::Impl::correctBias(Track &t, float innerEyeM) const noexcept
+{
+	const FacePose head = compose(t.pose, t.anchor);
+	const float z = head.translationM.z();
+	const float iedPx = z > 0.1f ? innerEyeM * options.intrinsics.fx / z : 0.0f;
+	correctPoseBias(&t.meas, head.yawRad() * kRadToDeg, head.pitchRad() * kRadToDeg, iedPx, options.poseBias);
+}
+
 void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 {
 	t.faceFound = false;
@@ -818,6 +828,8 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		normaliser = t.innerEyeM;
 	}
 	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions, t.mouth);
+	if (t.measValid)
+		correctBias(t, normaliser > 0.0f ? normaliser : innerEyeDistanceM(t.lm));
 	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;
 	/* eq. 5: n_c = R (0, 0, -1), n_f = (0, 0, -1): their dot product is R(2, 2). */
 	t.sampleW = sampleWeight(t.rawPose.translationM.z(), R(2, 2), options.zOptM, options.distanceSlope,

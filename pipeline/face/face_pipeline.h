@@ -12,6 +12,7 @@
 #include "pipeline/face/icp.h"
 #include "pipeline/face/landmark_detector.h"
 #include "pipeline/face/lip_refiner.h"
+#include "pipeline/face/pose_bias.h"
 
 namespace facekiosk::pipeline {
 
@@ -66,6 +67,9 @@ struct FacePipelineOptions {
 	/* The eyelid and browDown definitions; ExpressionOptions::defaultMeasurementConfigs() gives the prior
 	 * that goes with each. */
 	MeasurementDefinitions definitions;
+	/* The neutral face's modelled bias at the estimated yaw, pitch and face size, subtracted from the
+	 * measurements (session 6, pose_bias.h; pose = size = false: the measurements before it). */
+	PoseBiasOptions poseBias;
 	/* The brow points moved onto the brow's upper edge in the image after the landmark fit (enabled =
 	 * false: dlib's points, the behaviour before session 5; docs/pipeline.md "Brows"). */
 	BrowRefinerOptions brows;

@@ -18,3 +18,6 @@ facekiosk_add_test(test-face-brow-refiner SOURCES test_brow_refiner.cpp LIBS fac
 # The mouth corners refined from the lip colour, on constructed images (unit).
 facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
 	LABELS unit)
+# The pose- and size-dependent bias model (session 6): its table applied, zero at the reference, clamped.
+facekiosk_add_test(test-face-pose-bias SOURCES test_pose_bias.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
+	LABELS unit)

@@ -1,0 +1,103 @@
+#include "pipeline/face/pose_bias.h"
+
+#include <algorithm>
+#include <array>
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+/* The features, each 0 facing the camera at the reference size: y = yaw / 30 deg, p = pitch / 20 deg,
+ * u = iedPxRef / iedPx - 1 (1 / size: dlib's error grows as the face shrinks). */
+enum Term { kY, kY2, kP, kP2, kYP, kU, kU2, kTermCount };
+
+/*
+ * The project's own measurement (not third-party data): neutral renders of identities and seeds that no
+ * accuracy scenario uses, fitted on the estimated pose. Regenerate with (docs/pipeline.md, "Pose- and
+ * size-dependent bias"):
+ *   for s in tests/scenarios/calibration/*.json; do n=$(basename $s .json);
+ *     build/bin/facekiosk synth --scenario $s --out /tmp/bias/rec_$n;
+ *     build/bin/facekiosk analyze --no-pose-bias --recording /tmp/bias/rec_$n --out /tmp/bias/$n.csv \
+ *       --measurements /tmp/bias/${n}_meas.csv; done
+ *   python3 tests/pipeline/face/fit_pose_bias.py $(for n in cal_pose_a cal_pose_b cal_pose_c cal_pose_d \
+ *     cal_distance_a cal_distance_b; do echo $n=/tmp/bias/$n.csv,/tmp/bias/${n}_meas.csv; done)
+ * and paste its last lines here. A zero row: the fit did not explain that measurement's bias on held-out
+ * recordings, so it is left alone.
+ */
+constexpr PoseBiasRange kRange = {30.0f, 20.0f, 10.0f, 40.0f, 20.0f};
+/* y, y2, p, p2, yp, u, u2 */
+constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = {{}};
+
+constexpr uint32_t maskOf(const decltype(kTable) &t)
+{
+	uint32_t mask = 0;
+	for (size_t k = 0; k < t.size(); ++k)
+		for (float c : t[k])
+			if (c != 0.0f)
+				mask |= 1u << k;
+	return mask;
+}
+
+struct Features {
+	std::array<float, kTermCount> f{};
+};
+
+Features features(float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &o) noexcept
+{
+	Features r;
+	if (o.pose) {
+		const float y = std::clamp(yawDeg, -kRange.yawDeg, kRange.yawDeg) / kRange.yawDeg;
+		const float p = std::clamp(pitchDeg, -kRange.pitchDeg, kRange.pitchDeg) / kRange.pitchDeg;
+		r.f[kY] = y;
+		r.f[kY2] = y * y;
+		r.f[kP] = p;
+		r.f[kP2] = p * p;
+		r.f[kYP] = y * p;
+	}
+	/* No size yet (the normaliser's first frame) reads as the reference size. */
+	if (o.size && iedPx > 0.0f) {
+		const float u = kRange.iedPxRef / std::clamp(iedPx, kRange.iedPxMin, kRange.iedPxMax) - 1.0f;
+		r.f[kU] = u;
+		r.f[kU2] = u * u;
+	}
+	return r;
+}
+
+float dot(const std::array<float, kTermCount> &a, const Features &x) noexcept
+{
+	float s = 0.0f;
+	for (size_t j = 0; j < a.size(); ++j)
+		s += a[j] * x.f[j];
+	return s;
+}
+
+} /* namespace */
+
+PoseBiasRange poseBiasRange() noexcept
+{
+	return kRange;
+}
+
+uint32_t poseBiasMask() noexcept
+{
+	return maskOf(kTable);
+}
+
+float poseBias(Measurement k, float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &options) noexcept
+{
+	const int i = int(k);
+	if (i < 0 || i >= kMeasurementCount)
+		return 0.0f;
+	return dot(kTable[size_t(i)], features(yawDeg, pitchDeg, iedPx, options));
+}
+
+void correctPoseBias(Measurements *m, float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &options) noexcept
+{
+	if (!options.pose && !options.size)
+		return;
+	const Features x = features(yawDeg, pitchDeg, iedPx, options);
+	for (size_t k = 0; k < m->size(); ++k)
+		(*m)[k] -= dot(kTable[k], x);
+}
+
+} /* namespace facekiosk::pipeline */

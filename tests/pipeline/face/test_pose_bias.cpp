@@ -1,0 +1,123 @@
+/*
+ * The pose- and size-dependent bias model (pipeline/face/pose_bias.h): the fitted table is applied, it is 0
+ * facing the camera at the reference size, the pose and size are clamped to the fitted range, the options
+ * switch its terms off, and a correction allocates nothing.
+ */
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/face/pose_bias.h"
+#include "tests/support/alloc_counter.h"
+
+using namespace facekiosk::pipeline;
+
+namespace {
+
+Measurements restWithBias(float yawDeg, float pitchDeg, float iedPx)
+{
+	Measurements m{};
+	for (int k = 0; k < kMeasurementCount; ++k)
+		m[size_t(k)] = 0.1f * float(k + 1) + poseBias(Measurement(k), yawDeg, pitchDeg, iedPx);
+	return m;
+}
+
+float maxAbsBias(float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &o = {})
+{
+	float worst = 0.0f;
+	for (int k = 0; k < kMeasurementCount; ++k)
+		worst = std::max(worst, std::fabs(poseBias(Measurement(k), yawDeg, pitchDeg, iedPx, o)));
+	return worst;
+}
+
+} /* namespace */
+
+TEST(PoseBias, ZeroFacingTheCameraAtTheReferenceSize)
+{
+	const PoseBiasRange r = poseBiasRange();
+	EXPECT_LT(r.iedPxMin, r.iedPxRef);
+	EXPECT_GT(r.iedPxMax, r.iedPxRef);
+	for (int k = 0; k < kMeasurementCount; ++k)
+		EXPECT_EQ(poseBias(Measurement(k), 0.0f, 0.0f, r.iedPxRef), 0.0f) << kMeasurementNames[size_t(k)];
+	/* No size known yet reads as the reference size. */
+	EXPECT_EQ(maxAbsBias(0.0f, 0.0f, 0.0f), 0.0f);
+}
+
+TEST(PoseBias, TheTableIsApplied)
+{
+	/* Some measurements are corrected, and the correction matters where the issue's scenarios go. */
+	EXPECT_NE(poseBiasMask(), 0u);
+	const float ref = poseBiasRange().iedPxRef;
+	EXPECT_GT(maxAbsBias(25.0f, 0.0f, ref), 0.005f);
+	EXPECT_GT(maxAbsBias(-25.0f, 0.0f, ref), 0.005f);
+	EXPECT_GT(maxAbsBias(0.0f, 15.0f, ref), 0.005f);
+	EXPECT_GT(maxAbsBias(0.0f, 0.0f, poseBiasRange().iedPxMin), 0.005f);
+	/* A measurement left alone has no bias anywhere. */
+	for (int k = 0; k < kMeasurementCount; ++k)
+		if (!(poseBiasMask() >> k & 1u))
+			EXPECT_EQ(poseBias(Measurement(k), 25.0f, -15.0f, 12.0f), 0.0f);
+}
+
+TEST(PoseBias, AMeasurementAtAFittedPoseLosesItsBias)
+{
+	for (float yaw : {-25.0f, -10.0f, 0.0f, 12.0f, 25.0f})
+		for (float pitch : {-15.0f, 0.0f, 15.0f})
+			for (float px : {12.0f, 20.0f, 35.0f}) {
+				Measurements m = restWithBias(yaw, pitch, px);
+				correctPoseBias(&m, yaw, pitch, px);
+				for (int k = 0; k < kMeasurementCount; ++k)
+					EXPECT_NEAR(m[size_t(k)], 0.1f * float(k + 1), 1e-5f)
+						<< kMeasurementNames[size_t(k)] << " yaw " << yaw << " pitch " << pitch << " px " << px;
+			}
+}
+
+TEST(PoseBias, ThePoseAndSizeAreClampedToTheFittedRange)
+{
+	const PoseBiasRange r = poseBiasRange();
+	for (int k = 0; k < kMeasurementCount; ++k) {
+		const Measurement m = Measurement(k);
+		EXPECT_EQ(poseBias(m, 70.0f, 0.0f, r.iedPxRef), poseBias(m, r.yawDeg, 0.0f, r.iedPxRef));
+		EXPECT_EQ(poseBias(m, -70.0f, 0.0f, r.iedPxRef), poseBias(m, -r.yawDeg, 0.0f, r.iedPxRef));
+		EXPECT_EQ(poseBias(m, 0.0f, 45.0f, r.iedPxRef), poseBias(m, 0.0f, r.pitchDeg, r.iedPxRef));
+		EXPECT_EQ(poseBias(m, 0.0f, -45.0f, r.iedPxRef), poseBias(m, 0.0f, -r.pitchDeg, r.iedPxRef));
+		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 3.0f), poseBias(m, 0.0f, 0.0f, r.iedPxMin));
+		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 90.0f), poseBias(m, 0.0f, 0.0f, r.iedPxMax));
+	}
+}
+
+/* The fit's sign where the issue saw the bias: on cal_distance_a the neutral eyelids read 0.262 / 0.259 at
+ * 0.9 m and 0.239 / 0.237 at 1.6 m (lower, i.e. closing): the far face's bias must be negative. */
+TEST(PoseBias, AFarFacesEyelidsReadLower)
+{
+	const float farPx = poseBiasRange().iedPxMin;
+	EXPECT_LT(poseBias(Measurement::EyelidL, 0.0f, 0.0f, farPx), -0.01f);
+	EXPECT_LT(poseBias(Measurement::EyelidR, 0.0f, 0.0f, farPx), -0.01f);
+}
+
+TEST(PoseBias, OptionsSwitchTheTermsOff)
+{
+	const float ref = poseBiasRange().iedPxRef, farPx = poseBiasRange().iedPxMin;
+	PoseBiasOptions noPose;
+	noPose.pose = false;
+	EXPECT_EQ(maxAbsBias(25.0f, 15.0f, ref, noPose), 0.0f);
+	EXPECT_GT(maxAbsBias(25.0f, 15.0f, farPx, noPose), 0.0f);
+	PoseBiasOptions noSize;
+	noSize.size = false;
+	EXPECT_EQ(maxAbsBias(0.0f, 0.0f, farPx, noSize), 0.0f);
+	PoseBiasOptions off;
+	off.pose = off.size = false;
+	Measurements m = restWithBias(25.0f, 15.0f, farPx);
+	const Measurements before = m;
+	correctPoseBias(&m, 25.0f, 15.0f, farPx, off);
+	EXPECT_EQ(m, before);
+}
+
+TEST(PoseBias, ACorrectionAllocatesNothing)
+{
+	Measurements m = restWithBias(20.0f, -10.0f, 15.0f);
+	facekiosk::test::AllocCounter counter;
+	for (int i = 0; i < 1000; ++i)
+		correctPoseBias(&m, 20.0f - 0.04f * float(i), -10.0f, 15.0f);
+	EXPECT_EQ(counter.count(), 0u);
+	EXPECT_TRUE(std::isfinite(m[0]));
+}
