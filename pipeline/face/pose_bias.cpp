@@ -15,7 +15,7 @@ enum Term { kY, kY2, kP, kP2, kYP, kU, kU2, kTermCount };
  * The project's own measurement (not third-party data): neutral renders of identities and seeds that no
  * accuracy scenario uses, fitted on the estimated pose. Regenerate with (docs/pipeline.md, "Pose- and
  * size-dependent bias"):
- *   for s in tests/scenarios/calibration/*.json; do n=$(basename $s .json);
+ *   for s in tests/scenarios/calibration/cal_*.json; do n=$(basename $s .json);
  *     build/bin/facekiosk synth --scenario $s --out /tmp/bias/rec_$n;
  *     build/bin/facekiosk analyze --no-pose-bias --recording /tmp/bias/rec_$n --out /tmp/bias/$n.csv \
  *       --measurements /tmp/bias/${n}_meas.csv; done
@@ -24,9 +24,30 @@ enum Term { kY, kY2, kP, kP2, kYP, kU, kU2, kTermCount };
  * and paste its last lines here. A zero row: the fit did not explain that measurement's bias on held-out
  * recordings, so it is left alone.
  */
-constexpr PoseBiasRange kRange = {30.0f, 20.0f, 10.0f, 40.0f, 20.0f};
+constexpr PoseBiasRange kRange = {30.0f, 20.0f, 11.43f, 34.92f, 21.31f};
 /* y, y2, p, p2, yp, u, u2 */
-constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = {{}};
+constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = {{
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* mouthOpen */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* mouthWidth */
+	{{-0.02540f, -0.00672f, -0.00405f, -0.00616f, -0.07959f, -0.00645f, 0.01254f}}, /* lipOffsetX */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* browEyeL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* browEyeR */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* browInnerL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* browInnerR */
+	{{0.10226f, 0.13702f, 0.04641f, 0.03339f, 0.04691f, -0.04004f, 0.04327f}}, /* browOuterL */
+	{{-0.08820f, 0.09271f, 0.06109f, 0.03506f, -0.07898f, -0.07209f, 0.07802f}}, /* browOuterR */
+	{{0.03126f, 0.02253f, 0.12034f, -0.02408f, -0.00472f, -0.05695f, 0.04160f}}, /* eyelidL */
+	{{0.01142f, 0.01660f, 0.12837f, -0.01937f, -0.01974f, -0.05791f, 0.03789f}}, /* eyelidR */
+	{{-0.02586f, 0.02147f, 0.04693f, 0.03058f, -0.02991f, -0.04637f, 0.04169f}}, /* nostrilL */
+	{{0.03355f, 0.01940f, 0.04811f, 0.02772f, -0.01216f, -0.03915f, 0.03267f}}, /* nostrilR */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* cornerL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* cornerR */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* halfWidthL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* halfWidthR */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* mouthShiftX */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* upperLipL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* upperLipR */
+}};
 
 constexpr uint32_t maskOf(const decltype(kTable) &t)
 {

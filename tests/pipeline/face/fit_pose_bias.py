@@ -76,7 +76,7 @@ def load(name, wpath, mpath):
 		seen[person] = seen.get(person, 0) + 1
 		if seen[person] <= SKIP_FACE_FRAMES or tz <= 0.0 or mean <= 0.0:
 			continue
-		rows.append((f"{name}/{person}", yaw, pitch, mean * FX / tz, [float(r[k]) for k in NAMES]))
+		rows.append((f"{name}/{person}", yaw, pitch, mean * FX / tz, [float(r[k]) for k in NAMES], tz))
 	return rows
 
 
@@ -88,7 +88,7 @@ def fit(rows, k, ref_px, px_min, px_max, mask_terms):
 	n = len(groups) + nt
 	ata = [[0.0] * n for _ in range(n)]
 	atb = [0.0] * n
-	for g, yaw, pitch, px, m in rows:
+	for g, yaw, pitch, px, m, _ in rows:
 		f = features(yaw, pitch, px, ref_px, px_min, px_max)
 		x = [0.0] * n
 		x[gi[g]] = 1.0
@@ -129,7 +129,8 @@ def rms_about_rest(rows, k, coef, rests, ref_px, px_min, px_max):
 
 def main():
 	ap = argparse.ArgumentParser()
-	ap.add_argument("--ref-px", type=float, default=0.0, help="reference inner eye distance, px (0: 0.9 m median)")
+	ap.add_argument("--ref-px", type=float, default=0.0,
+		help="reference inner eye distance, px (0: the median facing the camera at 0.85-0.95 m, where the scenarios stand)")
 	ap.add_argument("--min-gain", type=float, default=0.25, help="held-out rms reduction needed to correct")
 	ap.add_argument("inputs", nargs="+")
 	a = ap.parse_args()
@@ -144,14 +145,14 @@ def main():
 	px_min, px_max = px[int(0.01 * len(px))], px[int(0.99 * len(px)) - 1]
 	ref = a.ref_px
 	if ref <= 0.0:
-		near = sorted(r[3] for r in rows if abs(r[1]) < 5 and abs(r[2]) < 5)
+		near = sorted(r[3] for r in rows if abs(r[1]) < 5 and abs(r[2]) < 5 and abs(r[5] - 0.9) < 0.05)
 		ref = near[len(near) // 2]
 	all_terms = [True] * len(TERMS)
 	print(f"# {len(rows)} frames, {len({r[0] for r in rows})} people; ied px {px_min:.2f}..{px_max:.2f}, ref {ref:.2f}")
 	print("# measurement: rms about the rest raw / fitted residual, held-out (leave one recording out) "
 	      "raw / residual, gain")
 	names = sorted({r[0].split("/")[0] for r in rows})
-	table, mask = [], 0
+	stats = []
 	for k, nm in enumerate(NAMES):
 		rests, coef = fit(rows, k, ref, px_min, px_max, all_terms)
 		raw, res = rms_about_rest(rows, k, coef, rests, ref, px_min, px_max)
@@ -164,9 +165,12 @@ def main():
 			hraw += r0 * r0 * len(test)
 			hres += r1 * r1 * len(test)
 		hraw, hres = math.sqrt(hraw / len(rows)), math.sqrt(hres / len(rows))
-		gain = 1.0 - hres / hraw if hraw > 0 else 0.0
-		use = gain >= a.min_gain
-		mask |= (1 << k) if use else 0
+		stats.append((nm, coef, raw, res, hraw, hres, 1.0 - hres / hraw if hraw > 0 else 0.0))
+	table = []
+	for nm, coef, raw, res, hraw, hres, gain in stats:
+		# A left / right pair is decided together (by its mean gain): the two sides should not differ.
+		pair = [g for n, *_, g in stats if n[:-1] == nm[:-1]] if nm[-1] in "LR" else [gain]
+		use = sum(pair) / len(pair) >= a.min_gain
 		table.append((nm, coef if use else [0.0] * len(TERMS)))
 		print(f"# {nm:12s} {raw:.4f} / {res:.4f}   held-out {hraw:.4f} / {hres:.4f}  gain {gain:+.2f} "
 		      f"{'corrected' if use else 'left alone'}")

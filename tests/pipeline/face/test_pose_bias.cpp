@@ -53,9 +53,11 @@ TEST(PoseBias, TheTableIsApplied)
 	EXPECT_GT(maxAbsBias(0.0f, 15.0f, ref), 0.005f);
 	EXPECT_GT(maxAbsBias(0.0f, 0.0f, poseBiasRange().iedPxMin), 0.005f);
 	/* A measurement left alone has no bias anywhere. */
-	for (int k = 0; k < kMeasurementCount; ++k)
-		if (!(poseBiasMask() >> k & 1u))
+	for (int k = 0; k < kMeasurementCount; ++k) {
+		if (!(poseBiasMask() >> k & 1u)) {
 			EXPECT_EQ(poseBias(Measurement(k), 25.0f, -15.0f, 12.0f), 0.0f);
+		}
+	}
 }
 
 TEST(PoseBias, AMeasurementAtAFittedPoseLosesItsBias)
