@@ -478,7 +478,8 @@ int analyze(int argc, char **argv)
 	app.add_flag("--no-pose-bias", noPoseBias,
 		     "keep the neutral bias at the head's yaw, pitch and size in the measurements (before session 6; refitting needs it)");
 	app.add_flag("!--no-pose-bias-pose", options.poseBias.pose, "ablation: no yaw and pitch terms of the bias model");
-	app.add_flag("!--no-pose-bias-size", options.poseBias.size, "ablation: no face size terms of the bias model");
+	app.add_flag("--pose-bias-size", options.poseBias.size,
+		     "also correct the bias's face size terms (off by default: they over-corrected distance.json's far eyelids)");
 	try {
 		app.parse(argc, argv);
 	} catch (const CLI::ParseError &e) {

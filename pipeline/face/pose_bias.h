@@ -18,8 +18,10 @@ namespace facekiosk::pipeline {
  * range it was fitted on.
  */
 struct PoseBiasOptions {
-	bool pose = true; /* the yaw and pitch terms (false with size = false: the measurements before session 6) */
-	bool size = true; /* the face size terms */
+	bool pose = true;  /* the yaw and pitch terms (false: the measurements before session 6) */
+	/* The face size terms: off by default, they over-corrected distance.json's far eyelids (neutral frames
+	 * over 0.1: 54 -> 77 of 135, docs/ACCURACY.md "Pose- and size-dependent bias (session 6)"). */
+	bool size = false;
 };
 
 /** \brief The range the table was fitted on (pose and size are clamped to it) and the reference size. */

@@ -14,15 +14,18 @@ using namespace facekiosk::pipeline;
 
 namespace {
 
-Measurements restWithBias(float yawDeg, float pitchDeg, float iedPx)
+/* Both parts of the model (the size terms are off by default). */
+constexpr PoseBiasOptions kBoth{true, true};
+
+Measurements restWithBias(float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &o = kBoth)
 {
 	Measurements m{};
 	for (int k = 0; k < kMeasurementCount; ++k)
-		m[size_t(k)] = 0.1f * float(k + 1) + poseBias(Measurement(k), yawDeg, pitchDeg, iedPx);
+		m[size_t(k)] = 0.1f * float(k + 1) + poseBias(Measurement(k), yawDeg, pitchDeg, iedPx, o);
 	return m;
 }
 
-float maxAbsBias(float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &o = {})
+float maxAbsBias(float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &o = kBoth)
 {
 	float worst = 0.0f;
 	for (int k = 0; k < kMeasurementCount; ++k)
@@ -38,7 +41,7 @@ TEST(PoseBias, ZeroFacingTheCameraAtTheReferenceSize)
 	EXPECT_LT(r.iedPxMin, r.iedPxRef);
 	EXPECT_GT(r.iedPxMax, r.iedPxRef);
 	for (int k = 0; k < kMeasurementCount; ++k)
-		EXPECT_EQ(poseBias(Measurement(k), 0.0f, 0.0f, r.iedPxRef), 0.0f) << kMeasurementNames[size_t(k)];
+		EXPECT_EQ(poseBias(Measurement(k), 0.0f, 0.0f, r.iedPxRef, kBoth), 0.0f) << kMeasurementNames[size_t(k)];
 	/* No size known yet reads as the reference size. */
 	EXPECT_EQ(maxAbsBias(0.0f, 0.0f, 0.0f), 0.0f);
 }
@@ -55,7 +58,7 @@ TEST(PoseBias, TheTableIsApplied)
 	/* A measurement left alone has no bias anywhere. */
 	for (int k = 0; k < kMeasurementCount; ++k) {
 		if (!(poseBiasMask() >> k & 1u)) {
-			EXPECT_EQ(poseBias(Measurement(k), 25.0f, -15.0f, 12.0f), 0.0f);
+			EXPECT_EQ(poseBias(Measurement(k), 25.0f, -15.0f, 12.0f, kBoth), 0.0f);
 		}
 	}
 }
@@ -66,7 +69,7 @@ TEST(PoseBias, AMeasurementAtAFittedPoseLosesItsBias)
 		for (float pitch : {-15.0f, 0.0f, 15.0f})
 			for (float px : {12.0f, 20.0f, 35.0f}) {
 				Measurements m = restWithBias(yaw, pitch, px);
-				correctPoseBias(&m, yaw, pitch, px);
+				correctPoseBias(&m, yaw, pitch, px, kBoth);
 				for (int k = 0; k < kMeasurementCount; ++k)
 					EXPECT_NEAR(m[size_t(k)], 0.1f * float(k + 1), 1e-5f)
 						<< kMeasurementNames[size_t(k)] << " yaw " << yaw << " pitch " << pitch << " px " << px;
@@ -82,8 +85,8 @@ TEST(PoseBias, ThePoseAndSizeAreClampedToTheFittedRange)
 		EXPECT_EQ(poseBias(m, -70.0f, 0.0f, r.iedPxRef), poseBias(m, -r.yawDeg, 0.0f, r.iedPxRef));
 		EXPECT_EQ(poseBias(m, 0.0f, 45.0f, r.iedPxRef), poseBias(m, 0.0f, r.pitchDeg, r.iedPxRef));
 		EXPECT_EQ(poseBias(m, 0.0f, -45.0f, r.iedPxRef), poseBias(m, 0.0f, -r.pitchDeg, r.iedPxRef));
-		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 3.0f), poseBias(m, 0.0f, 0.0f, r.iedPxMin));
-		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 90.0f), poseBias(m, 0.0f, 0.0f, r.iedPxMax));
+		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 3.0f, kBoth), poseBias(m, 0.0f, 0.0f, r.iedPxMin, kBoth));
+		EXPECT_EQ(poseBias(m, 0.0f, 0.0f, 90.0f, kBoth), poseBias(m, 0.0f, 0.0f, r.iedPxMax, kBoth));
 	}
 }
 
@@ -92,18 +95,20 @@ TEST(PoseBias, ThePoseAndSizeAreClampedToTheFittedRange)
 TEST(PoseBias, AFarFacesEyelidsReadLower)
 {
 	const float farPx = poseBiasRange().iedPxMin;
-	EXPECT_LT(poseBias(Measurement::EyelidL, 0.0f, 0.0f, farPx), -0.01f);
-	EXPECT_LT(poseBias(Measurement::EyelidR, 0.0f, 0.0f, farPx), -0.01f);
+	EXPECT_LT(poseBias(Measurement::EyelidL, 0.0f, 0.0f, farPx, kBoth), -0.01f);
+	EXPECT_LT(poseBias(Measurement::EyelidR, 0.0f, 0.0f, farPx, kBoth), -0.01f);
+	/* The default leaves the size alone. */
+	EXPECT_EQ(poseBias(Measurement::EyelidL, 0.0f, 0.0f, farPx), 0.0f);
 }
 
 TEST(PoseBias, OptionsSwitchTheTermsOff)
 {
 	const float ref = poseBiasRange().iedPxRef, farPx = poseBiasRange().iedPxMin;
-	PoseBiasOptions noPose;
+	PoseBiasOptions noPose = kBoth;
 	noPose.pose = false;
 	EXPECT_EQ(maxAbsBias(25.0f, 15.0f, ref, noPose), 0.0f);
 	EXPECT_GT(maxAbsBias(25.0f, 15.0f, farPx, noPose), 0.0f);
-	PoseBiasOptions noSize;
+	PoseBiasOptions noSize = kBoth;
 	noSize.size = false;
 	EXPECT_EQ(maxAbsBias(0.0f, 0.0f, farPx, noSize), 0.0f);
 	PoseBiasOptions off;
@@ -112,6 +117,14 @@ TEST(PoseBias, OptionsSwitchTheTermsOff)
 	const Measurements before = m;
 	correctPoseBias(&m, 25.0f, 15.0f, farPx, off);
 	EXPECT_EQ(m, before);
+	/* The default corrects the pose terms only. */
+	const PoseBiasOptions defaults;
+	EXPECT_TRUE(defaults.pose);
+	EXPECT_FALSE(defaults.size);
+	Measurements d = restWithBias(25.0f, 15.0f, farPx, noSize);
+	correctPoseBias(&d, 25.0f, 15.0f, farPx);
+	for (int k = 0; k < kMeasurementCount; ++k)
+		EXPECT_NEAR(d[size_t(k)], 0.1f * float(k + 1), 1e-5f);
 }
 
 TEST(PoseBias, ACorrectionAllocatesNothing)
@@ -119,7 +132,7 @@ TEST(PoseBias, ACorrectionAllocatesNothing)
 	Measurements m = restWithBias(20.0f, -10.0f, 15.0f);
 	facekiosk::test::AllocCounter counter;
 	for (int i = 0; i < 1000; ++i)
-		correctPoseBias(&m, 20.0f - 0.04f * float(i), -10.0f, 15.0f);
+		correctPoseBias(&m, 20.0f - 0.04f * float(i), -10.0f, 15.0f, kBoth);
 	EXPECT_EQ(counter.count(), 0u);
 	EXPECT_TRUE(std::isfinite(m[0]));
 }
