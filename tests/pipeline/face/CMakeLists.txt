@@ -21,3 +21,4 @@ facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facek
 # The pose- and size-dependent bias model (session 6): its table applied, zero at the reference, clamped.
 facekiosk_add_test(test-face-pose-bias SOURCES test_pose_bias.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
 	LABELS unit)
+facekiosk_add_benchmark(facekiosk-bench-pose-bias SOURCES bench_pose_bias.cpp LIBS facekiosk_pipeline)

@@ -90,8 +90,8 @@ TEST(PoseBias, ThePoseAndSizeAreClampedToTheFittedRange)
 	}
 }
 
-/* The fit's sign where the issue saw the bias: on cal_distance_a the neutral eyelids read 0.262 / 0.259 at
- * 0.9 m and 0.239 / 0.237 at 1.6 m (lower, i.e. closing): the far face's bias must be negative. */
+/* The fit's sign where the issue saw the bias: on cal_distance_a the neutral eyelids L / R read 0.259 / 0.262
+ * at 0.9 m and 0.237 / 0.239 at 1.6 m (lower, i.e. closing): the far face's bias must be negative. */
 TEST(PoseBias, AFarFacesEyelidsReadLower)
 {
 	const float farPx = poseBiasRange().iedPxMin;
