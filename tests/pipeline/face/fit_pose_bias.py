@@ -131,7 +131,7 @@ def main():
 	ap = argparse.ArgumentParser()
 	ap.add_argument("--ref-px", type=float, default=0.0,
 		help="reference inner eye distance, px (0: the median facing the camera at 0.85-0.95 m, where the scenarios stand)")
-	ap.add_argument("--min-gain", type=float, default=0.25, help="held-out rms reduction needed to correct")
+	ap.add_argument("--min-gain", type=float, default=0.10, help="held-out rms reduction needed to correct (0.25 left browEye out: docs/ACCURACY.md)")
 	ap.add_argument("inputs", nargs="+")
 	a = ap.parse_args()
 	rows = []
