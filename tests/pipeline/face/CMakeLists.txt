@@ -20,3 +20,7 @@ facekiosk_add_test(test-face-lip-refiner SOURCES test_lip_refiner.cpp LIBS facek
 	LABELS unit)
 # The nose as a reference only facing the camera (session 6), and eyeWide on a real wide eye.
 facekiosk_add_test(test-face-nose-reference SOURCES test_nose_reference.cpp LIBS facekiosk_pipeline LABELS unit)
+# The pose- and size-dependent bias model (session 6): its table applied, zero at the reference, clamped.
+facekiosk_add_test(test-face-pose-bias SOURCES test_pose_bias.cpp LIBS facekiosk_pipeline facekiosk_alloc_counter
+	LABELS unit)
+facekiosk_add_benchmark(facekiosk-bench-pose-bias SOURCES bench_pose_bias.cpp LIBS facekiosk_pipeline)
