@@ -18,8 +18,9 @@ namespace facekiosk::pipeline {
 enum class MixMode { Cpu, Gpu };
 
 /** \brief The renderer set-up of avatars: back faces culled (the procedural heads are closed and wound
- * outwards; an imported mesh that is not can pass {}), each run drawn in two parts so that binning
- * overlaps rasterising (measured faster than one draw straight into the output buffer: docs/PERFORMANCE.md). */
+ * outwards; an imported mesh that is not can pass {}), the frame drawn in two flushed parts so that
+ * binning the second overlaps rasterising the first (measured faster than one draw per run straight
+ * into the output buffer: docs/PERFORMANCE.md). */
 inline constexpr RendererOptions kAvatarRendererOptions{.readBack = false, .cullBackFaces = true, .drawSplits = 2};
 
 /**

@@ -730,6 +730,11 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 
 	const std::array<float, 16> proj = projection(cam, params.mirror);
 	const unsigned depthBit = wantDepth ? kDepthBit : 0;
+	/* Split draws: the frame's indices in drawSplits_ parts of whole triangles, flushed one by one. */
+	GLsizei totalIndices = 0, sinceFlush = 0;
+	for (const DrawItem &it : items)
+		totalIndices += meshes_[it.meshId].runStart[kRuns];
+	const GLsizei splitIndices = drawSplits_ ? std::max<GLsizei>((totalIndices / 3 + drawSplits_ - 1) / drawSplits_ * 3, 3) : 0;
 	for (const DrawItem &it : items) {
 		const GpuMesh &g = meshes_[it.meshId];
 		const std::array<float, 9> nm = normalMatrix(it.modelToCamera);
@@ -767,12 +772,18 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 						   reinterpret_cast<const void *>(static_cast<size_t>(first) * sizeof(uint32_t)));
 				continue;
 			}
-			/* Each part goes to the rasteriser threads while the next is shaded and binned. */
-			const GLsizei part = (count / 3 + drawSplits_ - 1) / drawSplits_ * 3;
-			for (GLsizei done = 0; done < count; done += part) {
-				gl_.glDrawElements(GL_TRIANGLES, std::min(part, count - done), GL_UNSIGNED_INT,
+			/* Each part goes to the rasteriser threads while the next is shaded and binned; the
+			 * last is flushed by the read-back. */
+			for (GLsizei done = 0; done < count;) {
+				const GLsizei n = std::min(splitIndices - sinceFlush, count - done);
+				gl_.glDrawElements(GL_TRIANGLES, n, GL_UNSIGNED_INT,
 						   reinterpret_cast<const void *>(static_cast<size_t>(first + done) * sizeof(uint32_t)));
-				gl_.glFlush();
+				done += n;
+				sinceFlush += n;
+				if (sinceFlush == splitIndices) {
+					gl_.glFlush();
+					sinceFlush = 0;
+				}
 			}
 		}
 		gl_.glDisable(GL_CULL_FACE);

@@ -76,9 +76,9 @@ struct RendererOptions {
 	 * inside, teeth, tongue and lips): for closed meshes wound counter-clockwise seen from outside.
 	 * Meshes without materials are always drawn two-sided. */
 	bool cullBackFaces = false;
-	/* Split each triangle run's draw into this many parts, each handed to llvmpipe's rasteriser
-	 * threads (glFlush) as soon as it is binned, so that binning the next part overlaps rasterising
-	 * the last (docs/PERFORMANCE.md, session 6). Such frames are drawn into the framebuffer object
+	/* Draw the frame's triangles in this many parts, each handed to llvmpipe's rasteriser threads
+	 * (glFlush) as soon as it is binned, so that binning the next part overlaps rasterising the
+	 * last (docs/PERFORMANCE.md, session 6). Such frames are drawn into the framebuffer object
 	 * and read back: a flush of OSMesa's own buffer waits for the rasteriser and copies out a partial
 	 * frame. 0: one draw per run, straight into the output buffer (unless readBack). */
 	int drawSplits = 0;
