@@ -119,7 +119,7 @@ BENCHMARK(BM_Mix67)->Unit(benchmark::kMicrosecond);
 
 /*
  * One frame: new weights and pose, mix, upload, draw, RGBA out. The third argument: 0 the default
- * (CPU mixing, back faces culled, each run drawn in two flushed parts into the FBO and read back:
+ * (CPU mixing, back faces culled, the frame drawn in two flushed parts into the FBO and read back:
  * kAvatarRendererOptions); 1 the same with GPU mixing (vertex shader); 2 FBO + glReadPixels with one
  * draw per run; 3 the default without culling; 4 one draw per run straight into the output buffer
  * (the default until session 6).
