@@ -394,6 +394,10 @@ int analyze(int argc, char **argv)
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
+	app.add_option("--spike-median", options.expression.spikeMedian,
+		       "normalise the median of each measurement's last 3 frames (true/false; one frame of latency)");
+	app.add_option("--spike-jump-sigmas", options.expression.spikeJumpSigmas,
+		       "a step over this many noise sigmas waits one frame (0: off)");
 	app.add_option("--noise-dead-zone", options.expression.noiseDeadZoneSigmas, "dead zone around rest in noise sigmas (0: off)");
 	app.add_option("--noise-floor", options.expression.noiseFloor,
 		       "the noise estimate never below this share of the prior range (0: the way before session 5)");

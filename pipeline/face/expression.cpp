@@ -45,6 +45,8 @@ constexpr std::array<ShapeDrive, 26> kDrives = {{
 
 float lerp(float a, float b, float t) { return a + (b - a) * t; }
 
+float median3(float a, float b, float c) { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
+
 /* The weighted median of a sorted sample set. */
 float weightedMedian(std::span<const Sample> s, double total)
 {
@@ -134,6 +136,7 @@ void ExpressionEstimator::reset()
 	last_.fill(0.0f);
 	smoothed_.fill(0.0f);
 	heldFrames_.fill(0);
+	deferred_ = 0;
 	weights_.fill(0.0f);
 	raw_.fill(0.0f);
 	frames_ = 0;
@@ -265,6 +268,7 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 				normalised_[size_t(i)] *= relax;
 			continue;
 		}
+		const bool returning = heldFrames_[size_t(i)] > 0; /* its value before the occlusion is stale */
 		heldFrames_[size_t(i)] = 0;
 		const Range &r = ranges_[size_t(i)];
 		const float raw = m[size_t(i)];
@@ -279,10 +283,25 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		} else {
 			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
 			smoothed_[size_t(i)] = raw;
+			previous_[size_t(i)] = {raw, raw};
+			used_[size_t(i)] = raw;
 		}
 		last_[size_t(i)] = raw;
+		/* The noise estimate above keeps the raw steps: a median-filtered one would narrow the dead zone. */
+		std::array<float, 2> &prev = previous_[size_t(i)];
+		float value = options_.spikeMedian ? median3(prev[0], prev[1], raw) : raw;
+		prev = {prev[1], raw};
+		const uint32_t bit = 1u << i;
+		if (options_.spikeJumpSigmas > 0.0f && !returning && !(deferred_ & bit) &&
+		    std::fabs(value - used_[size_t(i)]) > options_.spikeJumpSigmas * noise_[size_t(i)]) {
+			value = used_[size_t(i)];
+			deferred_ |= bit;
+		} else {
+			deferred_ &= ~bit;
+		}
+		used_[size_t(i)] = value;
 		float &g = smoothed_[size_t(i)];
-		g += options_.measurementSmoothing * (raw - g);
+		g += options_.measurementSmoothing * (value - g);
 		/* Within a few noise sigmas of rest reads as rest, then the span is what remains (eq. 8/9). */
 		const float dzUnits = options_.noiseDeadZoneSigmas * noise_[size_t(i)];
 		const float d = g - r.rest;

@@ -60,6 +60,14 @@ struct ExpressionOptions {
 	float deadZone = 0.06f;        /* normalised values below this read as 0 (landmark noise at rest) */
 	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
+	/* Normalise the median of each measurement's last 3 frames: one frame of latency, but a single-frame
+	 * landmark outlier (both lids 0.31 -> 0.19 -> 0.31 on distance.json frame 382: eyeBlink_R 0.50) no
+	 * longer reaches the weights, while an expression held 2 frames or more still does. */
+	bool spikeMedian = false;
+	/* A step from the last value used of more than this many noise sigmas waits one frame: the frame after
+	 * it is used whatever it reads, so only a jump that returns at once is lost, and slow movement keeps
+	 * its timing (0: off). */
+	float spikeJumpSigmas = 0.0f;
 	float noiseDeadZoneSigmas = 3.0f;  /* dead zone around rest in the measurement's own noise sigmas (0: off) */
 	float noiseRate = 0.05f;           /* EMA rate of the noise estimate (frame-to-frame steps) */
 	/* The noise estimate never below this share of the prior range: a face held perfectly still (a
@@ -136,6 +144,9 @@ private:
 	std::array<float, kMeasurementCount> normalised_{};
 	std::array<float, kMeasurementCount> noise_{}, last_{}, smoothed_{};
 	std::array<int, kMeasurementCount> heldFrames_{}; /* consecutive frames each measurement has been held */
+	std::array<std::array<float, 2>, kMeasurementCount> previous_{}; /* the 2 frames before, for spikeMedian */
+	std::array<float, kMeasurementCount> used_{}; /* the last value normalised, for spikeJumpSigmas */
+	uint32_t deferred_ = 0;                       /* bit i: measurement i's last jump waited a frame */
 	/* RunningMinMax / MedianDecay state */
 	std::array<float, kMeasurementCount> runMin_{}, runMax_{}, runMedian_{};
 	std::vector<Sample> scratch_;

@@ -348,6 +348,46 @@ TEST(Expression, ALongOcclusionRelaxesTowardsRest)
 	}
 }
 
+/* A one-frame landmark outlier (both lids jumping closed for one frame: distance.json frame 382 read
+ * eyeBlink_R 0.50) is dropped by the median or the jump deferral; an opening held two frames or more still
+ * reads, one frame late at most. */
+TEST(Expression, ASingleFrameSpikeIsDroppedAndAHeldChangeStillReads)
+{
+	struct Mode {
+		const char *name;
+		bool median;
+		float jumpSigmas;
+	};
+	for (const Mode mode : {Mode{"off", false, 0.0f}, Mode{"median", true, 0.0f}, Mode{"jump", false, 6.0f}}) {
+		SCOPED_TRACE(mode.name);
+		ExpressionOptions o;
+		o.spikeMedian = mode.median;
+		o.spikeJumpSigmas = mode.jumpSigmas;
+		JawTraining t(o);
+		auto &[e, closed, open, jaw] = t;
+		for (int i = 0; i < 10; ++i)
+			e.update(closed, 0.9f);
+		e.update(open, 0.9f); /* one frame open, then closed again */
+		const float spike = e.weights()[jaw];
+		e.update(closed, 0.9f);
+		if (mode.median || mode.jumpSigmas > 0.0f)
+			EXPECT_LT(std::max(spike, e.weights()[jaw]), 0.05f);
+		else
+			EXPECT_GT(spike, 0.4f);
+		for (int i = 0; i < 10; ++i)
+			e.update(closed, 0.9f);
+		/* A real opening: the weights follow it (with at most one frame of delay). */
+		float second = 0.0f;
+		for (int i = 0; i < 6; ++i) {
+			e.update(open, 0.9f);
+			if (i == 1)
+				second = e.weights()[jaw];
+		}
+		EXPECT_GT(second, 0.4f);
+		EXPECT_GT(e.weights()[jaw], 0.9f);
+	}
+}
+
 /* Jitter inflates the noise estimate until its dead zone is wider than the span; a measurement beyond the
  * range's end must still read 1 (before session 4 it read 0: browInnerUp_L on expressions.json). */
 TEST(Expression, BeyondTheRangeReadsFullHoweverWideTheNoiseDeadZone)
