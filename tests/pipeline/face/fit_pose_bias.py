@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Fit the neutral measurement bias against head pose and face size (pipeline/face/pose_bias.cpp).
 
-Usage: fit_pose_bias.py [--ref-px R] [--min-gain G] NAME=WEIGHTS.csv,MEAS.csv ...
+Usage: fit_pose_bias.py [--ref-px R] [--min-gain G] [--force M1,M2] NAME=WEIGHTS.csv,MEAS.csv ...
   WEIGHTS.csv and MEAS.csv come from `facekiosk analyze --no-pose-bias --recording DIR --out WEIGHTS.csv
   --measurements MEAS.csv` over a neutral calibration render (tests/scenarios/calibration/*.json).
 
@@ -132,6 +132,8 @@ def main():
 	ap.add_argument("--ref-px", type=float, default=0.0,
 		help="reference inner eye distance, px (0: the median facing the camera at 0.85-0.95 m, where the scenarios stand)")
 	ap.add_argument("--min-gain", type=float, default=0.10, help="held-out rms reduction needed to correct (0.25 left browEye out: docs/ACCURACY.md)")
+	ap.add_argument("--force", default="",
+		help="comma-separated measurements corrected whatever their gain (halfWidthL,halfWidthR: docs/ACCURACY.md, second round)")
 	ap.add_argument("inputs", nargs="+")
 	a = ap.parse_args()
 	rows = []
@@ -170,7 +172,7 @@ def main():
 	for nm, coef, raw, res, hraw, hres, gain in stats:
 		# A left / right pair is decided together (by its mean gain): the two sides should not differ.
 		pair = [g for n, *_, g in stats if n[:-1] == nm[:-1]] if nm[-1] in "LR" else [gain]
-		use = sum(pair) / len(pair) >= a.min_gain
+		use = sum(pair) / len(pair) >= a.min_gain or nm in a.force.split(",")
 		table.append((nm, coef if use else [0.0] * len(TERMS)))
 		print(f"# {nm:12s} {raw:.4f} / {res:.4f}   held-out {hraw:.4f} / {hres:.4f}  gain {gain:+.2f} "
 		      f"{'corrected' if use else 'left alone'}")
