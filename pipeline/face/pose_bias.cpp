@@ -19,12 +19,12 @@ enum Term { kY, kY2, kP, kP2, kYP, kU, kU2, kTermCount };
  *     build/bin/facekiosk synth --scenario $s --out /tmp/bias/rec_$n;
  *     build/bin/facekiosk analyze --no-pose-bias --recording /tmp/bias/rec_$n --out /tmp/bias/$n.csv \
  *       --measurements /tmp/bias/${n}_meas.csv; done
- *   python3 tests/pipeline/face/fit_pose_bias.py --force halfWidthL,halfWidthR $(for n in cal_pose_a \
- *     cal_pose_b cal_pose_c cal_pose_d cal_distance_a cal_distance_b; do echo $n=/tmp/bias/$n.csv,/tmp/bias/${n}_meas.csv; done)
+ *   python3 tests/pipeline/face/fit_pose_bias.py $(for n in cal_pose_a cal_pose_b cal_pose_c cal_pose_d \
+ *     cal_distance_a cal_distance_b; do echo $n=/tmp/bias/$n.csv,/tmp/bias/${n}_meas.csv; done)
  * and paste its last lines here. A zero row: the fit did not explain that measurement's bias on held-out
- * recordings, so it is left alone. The half widths are forced in although their held-out gain is 0: their
- * yaw slope differs between identities, but the population mean removes head_pose's mouthStretch_L on
- * neutral turned faces without a key cell lost (docs/ACCURACY.md, "Second round").
+ * recordings, so it is left alone. The half widths are not forced in (`--force halfWidthL,halfWidthR`):
+ * their yaw slope changes sign between identities, so the population mean would only fit the evaluation's
+ * own face (docs/ACCURACY.md, "Second round").
  */
 constexpr PoseBiasRange kRange = {30.0f, 20.0f, 11.43f, 34.92f, 21.31f};
 /* y, y2, p, p2, yp, u, u2 */
@@ -44,8 +44,8 @@ constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = 
 	{{0.03355f, 0.01940f, 0.04811f, 0.02772f, -0.01216f, -0.03915f, 0.03267f}}, /* nostrilR */
 	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* cornerL */
 	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* cornerR */
-	{{-0.04498f, -0.02748f, 0.01218f, -0.00936f, -0.09651f, -0.02485f, 0.00635f}}, /* halfWidthL */
-	{{0.02780f, 0.06600f, -0.00571f, 0.00592f, 0.09693f, -0.02135f, 0.00650f}}, /* halfWidthR */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* halfWidthL */
+	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* halfWidthR */
 	{{-0.06549f, -0.02027f, 0.00814f, -0.00787f, -0.08104f, -0.00221f, 0.00190f}}, /* mouthShiftX */
 	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* upperLipL */
 	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* upperLipR */
