@@ -300,6 +300,26 @@ TEST(FacePipeline, NoAllocationPerFrameInSteadyState)
 	EXPECT_EQ(allocations, 0u);
 }
 
+/* The spike filters (session 6, second round) keep fixed-size state: update() still allocates nothing. */
+TEST(FacePipeline, SpikeFiltersAllocateNothingPerFrame)
+{
+	ExpressionOptions o;
+	o.spikeMedian = true;
+	o.spikeJumpSigmas = 6.0f;
+	ExpressionEstimator e;
+	e.configure(o);
+	Measurements m{};
+	size_t allocations = 0;
+	for (int i = 0; i < 60; ++i) {
+		for (size_t k = 0; k < m.size(); ++k)
+			m[k] = 0.3f + 0.01f * float((i * 7 + int(k)) % 5) + (i % 13 == 0 ? 0.2f : 0.0f);
+		facekiosk::test::AllocCounter counter;
+		e.update(m, 0.9f, i % 20 == 10 ? kAllMeasurements : 0u);
+		allocations += counter.count();
+	}
+	EXPECT_EQ(allocations, 0u);
+}
+
 TEST(FacePipeline, StageTimingsAreReported)
 {
 	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.9f})}});
