@@ -373,6 +373,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--cx", options.intrinsics.cx, "principal point x, px (recordings)");
 	app.add_option("--cy", options.intrinsics.cy, "principal point y, px (recordings)");
 	app.add_flag("--rgb-only", options.rgbOnly, "ignore the depth stream (the degraded path)");
+	app.add_flag("--report-faceless-heads", options.reportFacelessHeads,
+		     "also report head regions on which no face was ever found (before session 6)");
 	app.add_option("--estimator", ablation.estimator, "range estimator: paper, minmax, median or median-trimmed (the default)")
 		->check(CLI::IsMember({"paper", "minmax", "median", "median-trimmed"}));
 	app.add_flag("--no-weighting", ablation.noWeighting, "ablation: every sample weighs 1");

@@ -48,6 +48,7 @@ struct Track {
 	/* landmarks */
 	bool haveFace = false;
 	bool faceFound = false;
+	bool faceEverFound = false; /* a person, not just a head region (FacePipelineOptions::reportFacelessHeads) */
 	PixelRect faceBox;
 	std::array<float, 4> boxRel{};
 	/* The last detection's box and its rigid landmarks: the tracked box follows them (options.rigidBox). */
@@ -223,6 +224,12 @@ struct FacePipeline::Impl {
 	}
 	const Track *find(int id) const { return const_cast<Impl *>(this)->find(id); }
 
+	/* A track the callers see as a person (results, selection). */
+	bool reported(const Track &t) const noexcept
+	{
+		return t.active && t.seen && (t.faceEverFound || options.reportFacelessHeads);
+	}
+
 	Track *newTrack()
 	{
 		for (auto &t : tracks) {
@@ -240,6 +247,7 @@ struct FacePipeline::Impl {
 			t.anchorCount = 0;
 			t.haveFace = false;
 			t.faceFound = false;
+			t.faceEverFound = false;
 			t.faceBox = PixelRect{};
 			t.sinceDetect = 0;
 			t.measValid = false;
@@ -810,6 +818,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	if (!lifted && !liftWithPnp(t))
 		return;
 	t.seen = true;
+	t.faceEverFound |= t.faceFound;
 	t.lm.pixels = t.points;
 	t.lm.valid = true;
 	/* Normalise by the person's typical inner eye distance, not this frame's: dlib pulls the inner eye
@@ -883,13 +892,13 @@ void FacePipeline::Impl::detectNewFacesRgb() noexcept
 
 void FacePipeline::Impl::fixSelection() noexcept
 {
-	if (const Track *s = find(selectedId); s && s->seen)
+	if (const Track *s = find(selectedId); s && reported(*s))
 		return;
 	/* The selected person left: follow the nearest one instead. */
 	selectedId = 0;
 	float bestZ = 1e9f;
 	for (const auto &t : tracks) {
-		if (!t.active || !t.seen)
+		if (!reported(t))
 			continue;
 		const float z = t.poseValid ? t.pose.translationM.z() : 1e8f;
 		if (z < bestZ) {
@@ -1004,7 +1013,7 @@ const FaceResult &FacePipeline::process(const FaceFrame &frame) noexcept
 	res.selectedId = m.selectedId;
 	res.personCount = 0;
 	for (const auto &t : m.tracks) {
-		if (!t.active || !t.seen)
+		if (!m.reported(t))
 			continue;
 		PersonResult &p = res.people[size_t(res.personCount++)];
 		p.id = t.id;
@@ -1028,7 +1037,7 @@ void FacePipeline::selectNext() noexcept
 	Impl &m = *impl_;
 	int best = 0, lowest = 0;
 	for (const auto &t : m.tracks) {
-		if (!t.active || !t.seen)
+		if (!m.reported(t))
 			continue;
 		if (t.id > m.selectedId && (!best || t.id < best))
 			best = t.id;
@@ -1043,7 +1052,7 @@ void FacePipeline::selectPrevious() noexcept
 	Impl &m = *impl_;
 	int best = 0, highest = 0;
 	for (const auto &t : m.tracks) {
-		if (!t.active || !t.seen)
+		if (!m.reported(t))
 			continue;
 		if (t.id < m.selectedId && t.id > best)
 			best = t.id;

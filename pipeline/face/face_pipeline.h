@@ -40,6 +40,10 @@ struct FacePipelineOptions {
 	float sampleCoverageMin = 0.7f;
 	float sampleCoverageFull = 0.85f;
 	bool rgbOnly = false;             /* ignore depth entirely (video files) */
+	/* A head region on which no face was ever found is not reported as a person (nor selectable): at a
+	 * pitch of -15 deg the synthetic visitor's shoulder split off as a second head, posed at yaw -90 deg
+	 * for 4 s (head_pose.json); a coat or the back of a head would do the same to a kiosk. */
+	bool reportFacelessHeads = false;
 	int landmarkDepthRadius = 2;      /* landmark depth = median of the valid depths in a 5x5 window */
 	/* Occlusion (a hand): a brow, eye or mouth landmark whose depth lies this far in front of the face's
 	 * median is on an occluder; with occludedLandmarks of them, every measurement is held this frame,

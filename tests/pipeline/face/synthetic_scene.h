@@ -17,6 +17,7 @@ using pipeline::FacePose;
 struct SceneHead {
 	FacePose pose;
 	bool visible = true;
+	bool faceVisible = true; /* false: its depth is there, the detector finds no face (a shoulder, a coat) */
 	bool torso = false;
 };
 
@@ -79,7 +80,7 @@ public:
 	{
 		int n = 0;
 		for (const SceneHead &s : *heads_) {
-			if (!s.visible || n >= int(out.size()))
+			if (!s.visible || !s.faceVisible || n >= int(out.size()))
 				continue;
 			const pipeline::PixelRect b = box(s);
 			const int cx = (b.x0 + b.x1) / 2, cy = (b.y0 + b.y1) / 2;
@@ -95,7 +96,7 @@ public:
 		const int cx = (face.x0 + face.x1) / 2, cy = (face.y0 + face.y1) / 2;
 		for (const SceneHead &s : *heads_) {
 			const pipeline::PixelRect b = box(s);
-			if (!s.visible || std::abs((b.x0 + b.x1) / 2 - cx) > b.width() / 2 || std::abs((b.y0 + b.y1) / 2 - cy) > b.height() / 2)
+			if (!s.visible || !s.faceVisible || std::abs((b.x0 + b.x1) / 2 - cx) > b.width() / 2 || std::abs((b.y0 + b.y1) / 2 - cy) > b.height() / 2)
 				continue;
 			points3d(s, points);
 			for (auto &q : *points)

@@ -265,6 +265,37 @@ TEST(FacePipeline, AHandOverTheMouthHoldsTheWeights)
 	EXPECT_LT(during, 0.15f);
 }
 
+/* A head region on which no face is ever found (head_pose.json's shoulder, hand_occlusion.json's hand) is
+ * not a person: not reported, not selectable; reportFacelessHeads restores the old way. */
+TEST(FacePipeline, AHeadWithoutAFaceIsNoPerson)
+{
+	for (const bool reportFaceless : {false, true}) {
+		SCOPED_TRACE(reportFaceless ? "faceless heads reported (before session 6)" : "default");
+		FacePipelineOptions options;
+		options.reportFacelessHeads = reportFaceless;
+		Scene s({{FacePose::fromEuler(0, 0, 0, {-0.2f, 0.0f, 0.9f})}, {FacePose::fromEuler(0, 0, 0, {0.25f, 0.02f, 0.8f})}},
+			options);
+		ASSERT_TRUE(s.pipeline_);
+		s.heads_[1].faceVisible = false; /* the nearer one: it would be selected first */
+		const FaceResult *r = nullptr;
+		for (int i = 0; i < 10; ++i)
+			r = &s.step();
+		ASSERT_EQ(r->personCount, reportFaceless ? 2 : 1);
+		if (reportFaceless)
+			continue;
+		const int id = r->people[0].id;
+		EXPECT_TRUE(r->people[0].faceFound);
+		EXPECT_EQ(r->selectedId, id);
+		s.pipeline_->selectNext();
+		EXPECT_EQ(s.pipeline_->selectedId(), id);
+		/* Once its face shows, it is a person. */
+		s.heads_[1].faceVisible = true;
+		for (int i = 0; i < 160; ++i) /* depth-tracked heads look for a face on loss or every 150 frames */
+			r = &s.step();
+		EXPECT_EQ(r->personCount, 2);
+	}
+}
+
 TEST(FacePipeline, RgbOnlyFallbackIsDegradedWithAPnpPose)
 {
 	const FacePose truth = FacePose::fromEuler(10 * kDeg, -5 * kDeg, 0, {0.05f, 0.02f, 0.8f});
