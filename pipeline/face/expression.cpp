@@ -102,6 +102,7 @@ std::span<const ShapeDrive> shapeDrives() { return kDrives; }
 void ExpressionEstimator::configure(const ExpressionOptions &options)
 {
 	options_ = options;
+	relaxPerFrame_ = options_.occlusionRelaxFrames > 0.0f ? std::exp(-1.0f / options_.occlusionRelaxFrames) : 1.0f;
 	for (auto &s : sets_)
 		s.configure(options_.samples);
 	scratch_.assign(size_t(options_.samples.capacity), Sample{});
@@ -260,12 +261,11 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		estimateRanges();
 	++frames_;
 
-	const float relax = options_.occlusionRelaxFrames > 0.0f ? std::exp(-1.0f / options_.occlusionRelaxFrames) : 1.0f;
 	for (int i = 0; i < kMeasurementCount; ++i) {
 		if (held(i)) {
 			/* The last value seen, then towards rest (ExpressionOptions::occlusionRelaxFrames). */
 			if (++heldFrames_[size_t(i)] > options_.occlusionHoldFrames)
-				normalised_[size_t(i)] *= relax;
+				normalised_[size_t(i)] *= relaxPerFrame_;
 			continue;
 		}
 		const bool returning = heldFrames_[size_t(i)] > 0; /* its value before the occlusion is stale */
@@ -283,14 +283,13 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		} else {
 			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
 			smoothed_[size_t(i)] = raw;
-			previous_[size_t(i)] = {raw, raw};
+			last_[size_t(i)] = beforeLast_[size_t(i)] = raw;
 			used_[size_t(i)] = raw;
 		}
-		last_[size_t(i)] = raw;
 		/* The noise estimate above keeps the raw steps: a median-filtered one would narrow the dead zone. */
-		std::array<float, 2> &prev = previous_[size_t(i)];
-		float value = options_.spikeMedian ? median3(prev[0], prev[1], raw) : raw;
-		prev = {prev[1], raw};
+		float value = options_.spikeMedian ? median3(beforeLast_[size_t(i)], last_[size_t(i)], raw) : raw;
+		beforeLast_[size_t(i)] = last_[size_t(i)];
+		last_[size_t(i)] = raw;
 		const uint32_t bit = 1u << i;
 		if (options_.spikeJumpSigmas > 0.0f && !returning && !(deferred_ & bit) &&
 		    std::fabs(value - used_[size_t(i)]) > options_.spikeJumpSigmas * noise_[size_t(i)]) {

@@ -144,7 +144,8 @@ private:
 	std::array<float, kMeasurementCount> normalised_{};
 	std::array<float, kMeasurementCount> noise_{}, last_{}, smoothed_{};
 	std::array<int, kMeasurementCount> heldFrames_{}; /* consecutive frames each measurement has been held */
-	std::array<std::array<float, 2>, kMeasurementCount> previous_{}; /* the 2 frames before, for spikeMedian */
+	float relaxPerFrame_ = 1.0f; /* a held value's factor per frame after the hold (occlusionRelaxFrames) */
+	std::array<float, kMeasurementCount> beforeLast_{}; /* the raw value before last_, for spikeMedian */
 	std::array<float, kMeasurementCount> used_{}; /* the last value normalised, for spikeJumpSigmas */
 	uint32_t deferred_ = 0;                       /* bit i: measurement i's last jump waited a frame */
 	/* RunningMinMax / MedianDecay state */

@@ -35,14 +35,17 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	 * the nose bridge (27), not the eye corners: dlib drags the eye corners down when the eyes close, which
 	 * read as raised brows on every blink. */
 	const auto &g = genericFace68();
+	/* A nose reference moved by `weight` towards its generic-face value on a turned face (the weights'
+	 * comment in MeasurementDefinitions). */
+	auto towardsHead = [&](float nose, float generic, float weight) { return nose + weight * mouth.yawWeight * (generic - nose); };
 	float bridge = P(27).y();
 	if (defs.browRigidReference) {
 		const float k = defs.browNoseTipWeight;
 		bridge = k * P(30).y() + (g[27].y() - k * g[30].y());
 	}
 	/* On a turned face the nose wanders against the brows (MeasurementDefinitions::browHeadWeight). */
-	Eigen::Vector2f browRef(P(27).x(), bridge);
-	browRef += defs.browHeadWeight * mouth.yawWeight * (Eigen::Vector2f(g[27].x(), g[27].y()) - browRef);
+	const Eigen::Vector2f browRef(towardsHead(P(27).x(), g[27].x(), defs.browHeadWeight),
+				      towardsHead(bridge, g[27].y(), defs.browHeadWeight));
 	bridge = browRef.y();
 	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
 	set(Measurement::BrowEyeL, defs.browDistance ? (browL - browRef).norm() : browL.y() - bridge);
@@ -54,8 +57,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
 	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.87 -> 0.94, docs/ACCURACY.md). */
 	if (defs.upperLidFromBridge) {
-		float lidRef = P(28).y();
-		lidRef += defs.lidHeadWeight * mouth.yawWeight * (g[28].y() - lidRef);
+		const float lidRef = towardsHead(P(28).y(), g[28].y(), defs.lidHeadWeight);
 		set(Measurement::EyelidL, 0.5f * (P(43).y() + P(44).y()) - lidRef);
 		set(Measurement::EyelidR, 0.5f * (P(37).y() + P(38).y()) - lidRef);
 	} else {
@@ -81,7 +83,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	set(Measurement::HalfWidthL, P(54).x() - midX);
 	set(Measurement::HalfWidthR, midX - P(48).x());
 	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());
-	const float noseBase = P(33).y() + defs.upperLipHeadWeight * mouth.yawWeight * (g[33].y() - P(33).y());
+	const float noseBase = towardsHead(P(33).y(), g[33].y(), defs.upperLipHeadWeight);
 	set(Measurement::UpperLipL, noseBase - P(52).y());
 	set(Measurement::UpperLipR, noseBase - P(50).y());
 	return true;

@@ -8,6 +8,7 @@
 #include <GL/glext.h>
 
 #include <algorithm>
+#include <limits>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -730,11 +731,15 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 
 	const std::array<float, 16> proj = projection(cam, params.mirror);
 	const unsigned depthBit = wantDepth ? kDepthBit : 0;
-	/* Split draws: the frame's indices in drawSplits_ parts of whole triangles, flushed one by one. */
-	GLsizei totalIndices = 0, sinceFlush = 0;
-	for (const DrawItem &it : items)
-		totalIndices += meshes_[it.meshId].runStart[kRuns];
-	const GLsizei splitIndices = drawSplits_ ? std::max<GLsizei>((totalIndices / 3 + drawSplits_ - 1) / drawSplits_ * 3, 3) : 0;
+	/* Split draws: the frame's indices in drawSplits_ parts of whole triangles, flushed one by one
+	 * (without splits one part that never fills: one draw per run, no flush). */
+	GLsizei splitIndices = std::numeric_limits<GLsizei>::max(), sinceFlush = 0;
+	if (drawSplits_ > 0) {
+		GLsizei totalIndices = 0;
+		for (const DrawItem &it : items)
+			totalIndices += meshes_[it.meshId].runStart[kRuns];
+		splitIndices = std::max<GLsizei>((totalIndices / 3 + drawSplits_ - 1) / drawSplits_ * 3, 3);
+	}
 	for (const DrawItem &it : items) {
 		const GpuMesh &g = meshes_[it.meshId];
 		const std::array<float, 9> nm = normalMatrix(it.modelToCamera);
@@ -767,11 +772,6 @@ int OsmesaRenderer::render(const RenderParams &params, std::span<const DrawItem>
 				gl_.glEnable(GL_CULL_FACE);
 			else
 				gl_.glDisable(GL_CULL_FACE);
-			if (drawSplits_ == 0) {
-				gl_.glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT,
-						   reinterpret_cast<const void *>(static_cast<size_t>(first) * sizeof(uint32_t)));
-				continue;
-			}
 			/* Each part goes to the rasteriser threads while the next is shaded and binned; the
 			 * last is flushed by the read-back. */
 			for (GLsizei done = 0; done < count;) {
