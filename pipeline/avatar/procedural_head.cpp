@@ -135,6 +135,7 @@ private:
 	void compressHeights(double y0, double blend, double k, double dir);
 	void compressLowerFace();
 	void liftMouthCorners();
+	void bakeOcclusion();
 	uint32_t nearestSkin(double x, double y) const;
 	std::vector<uint32_t> used_; /* landmark vertices already taken */
 	void pickLandmarks();
@@ -395,7 +396,11 @@ void HeadBuilder::colourSkin()
 			const double ns = s_.noseScale, nb = s_.noseBaseWidth, tl = s_.noseTipLiftM;
 			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns * nb, -0.0418 + 0.6 * tl, 0.0026 * ns * nb, 0.0015));
 			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.009 * ns * nb, 0.0022));
-			col = mixRgb(col, shade, 0.16 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
+			/* Session 7: the sides darker (0.16) and a light line down the ridge to the tip: the nose
+			 * read faint in the front view. */
+			col = mixRgb(col, shade, 0.26 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.88f, 0.80f}, 0.35),
+				     0.55 * gauss(x, y, 0, -0.020 + 0.5 * tl, 0.0028 * ns * std::sqrt(s_.noseBridgeWidth), 0.010));
 			col = mixRgb(col, shade, 0.22 * gauss(ax, y, eyeX_, eyeY_ + 0.0095 * s_.eyeScale, 0.011 * s_.eyeScale, 0.0022));
 			/* The orbit, under the brow ridge and at the inner corner, where a socket lies in shadow
 			 * (the eye read as sitting on a flat plane). */
@@ -468,8 +473,14 @@ void HeadBuilder::colourSkin()
 			/* The colour is blended wherever the ramp is above zero, not only where the volume
 			 * starts: cut there, it jumped from skin to 60% hair within one ring (a stair-stepped
 			 * hairline). */
+			/* Clumps: the hair's thickness ripples across the columns, grooves that run from the
+			 * crown to the edge, each clump a little different (one smooth shell read as a helmet).
+			 * Not over the crown, where the columns converge. The baked occlusion darkens the grooves. */
+			const double cw = 2 * kPi * c / s_.hairClumpColumns;
+			const double clump = std::cos(cw + 1.3 * std::sin(0.27 * cw)) * (0.75 + 0.5 * hash01(static_cast<int>(c / s_.hairClumpColumns), 11)) *
+					     smoothstep(22.0, 55.0, theta_[r]);
 			if (hair > 0) {
-				double streak = 0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c);
+				double streak = (0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c)) * (1 + 0.10 * clump);
 				/* The shadowed underside of the hair at the bob's edge. */
 				streak *= 1 - 0.45 * side * (1 - smoothstep(0.0, 0.012, d));
 				col = mixRgb(col, {static_cast<float>(s_.hairRgb[0] * streak), static_cast<float>(s_.hairRgb[1] * streak),
@@ -488,6 +499,7 @@ void HeadBuilder::colourSkin()
 				const double taper = std::min(0.6, 25.0 * s_.napeRiseM) * smoothstep(1.9, 2.9, aphi) * smoothstep(-0.01, hb, y);
 				double thick = s_.hairVolumeM * (1 + flare * smoothstep(0.02, hb, y)) * (1 - taper) *
 					       (1 - (1 - s_.backHairScale) * smoothstep(1.6, 2.6, aphi));
+				thick *= 1 + s_.hairClumpDepth * clump;
 				double push = thick * volume * volume / std::max(len, 1e-6);
 				for (int i = 0; i < 3; ++i)
 					q[i] += dir[i] * push;
@@ -602,6 +614,8 @@ void HeadBuilder::buildEye(int side)
 	const V3 c = eyeCentre_[side];
 	const double re = eyeRadius_;
 	/* The socket: from the lid rims into the eyeball, hidden except in the corners. */
+	const uint32_t bagFirst = static_cast<uint32_t>(pos_.size());
+	const std::vector<uint32_t> rim = slitLoop(sl.c0, sl.c1, sl.row, sl.lower, [this](int r, int cc) { return grid(r, cc); });
 	sewBag(
 		slitLoop(sl.c0, sl.c1, sl.row, sl.lower, [this](int r, int cc) { return grid(r, cc); }), 2,
 		[&](const V3 &p, int ring, double, int) {
@@ -612,6 +626,17 @@ void HeadBuilder::buildEye(int side)
 		},
 		[&](int ring) { return ring == 1 ? std::array<float, 3>{0.55f, 0.26f, 0.24f} : std::array<float, 3>{0.2f, 0.08f, 0.08f}; },
 		[](int) { return Material::Skin; });
+	/* The upper lid's side of the socket lash-dark but in the corners: in a blink the lid slides
+	 * forward over the eyeball and its socket side showed as a pink crescent under the lash line. */
+	const size_t loopN = rim.size(), half = loopN / 2;
+	for (size_t k = 1; k < half; ++k) {
+		const double t = static_cast<double>(k) / half;
+		const double dark = smoothstep(0.0, 0.25, t) * smoothstep(1.0, 0.75, t);
+		for (uint32_t ring = 0; ring < 2; ++ring) {
+			std::array<float, 3> &col = rgb_[bagFirst + ring * loopN + k];
+			col = mixRgb(col, {0.03f, 0.02f, 0.018f}, 0.9 * dark);
+		}
+	}
 
 	/* The eyeball: rings of constant angle from the gaze axis, so iris and pupil edges are rings. */
 	const double pupil = 0.17 * s_.irisScale, iris = 0.47 * s_.irisScale;
@@ -795,6 +820,88 @@ void HeadBuilder::compressLowerFace()
 	compressHeights(0.050 * s_.headScale, 0.020 * s_.headScale, s_.craniumScale, 1);
 }
 
+/* Ambient occlusion baked into the vertex colours (the renderer has no shadows, so every hollow was
+ * lit like a cheek): each vertex, as a disk of a third of its triangles' area, occludes the vertices
+ * within kReach that see it above their tangent plane, by the disk's form factor (Bunnell's
+ * disk-to-point approximation, one pass). Concave places darken (eye sockets, the sides and the
+ * underside of the nose, the nasolabial fold, the lip corners, under the lower lip, the hair's
+ * grooves, under the jaw and the bob); flat and convex ones keep their colour. Shadowed skin turns a
+ * little warmer (light scattered under the skin is red). Nothing is computed per frame. */
+void HeadBuilder::bakeOcclusion()
+{
+	const auto &tris = head_.mesh.triangles;
+	const size_t n = pos_.size();
+	std::vector<V3> nrm(n, V3{0, 0, 0});
+	std::vector<double> area(n, 0.0);
+	for (const auto &t : tris) {
+		const V3 &a = pos_[t[0]], &b = pos_[t[1]], &c = pos_[t[2]];
+		const V3 e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+		const V3 cr{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+		const double ar = 0.5 * std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+		for (uint32_t v : t) {
+			for (int i = 0; i < 3; ++i)
+				nrm[v][i] += cr[i];
+			area[v] += ar / 3;
+		}
+	}
+	for (V3 &q : nrm) {
+		const double l = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+		if (l > 0)
+			for (double &x : q)
+				x /= l;
+	}
+	/* A uniform grid of kReach cells: each vertex looks at the 27 around its own. */
+	const double kReach = 0.016 * s_.headScale;
+	V3 lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+	for (const V3 &p : pos_)
+		for (int i = 0; i < 3; ++i) {
+			lo[i] = std::min(lo[i], p[i]);
+			hi[i] = std::max(hi[i], p[i]);
+		}
+	int dim[3];
+	for (int i = 0; i < 3; ++i)
+		dim[i] = std::max(1, static_cast<int>((hi[i] - lo[i]) / kReach) + 1);
+	auto cellOf = [&](const V3 &p, int i) { return std::clamp(static_cast<int>((p[i] - lo[i]) / kReach), 0, dim[i] - 1); };
+	std::vector<std::vector<uint32_t>> cells(static_cast<size_t>(dim[0]) * dim[1] * dim[2]);
+	for (uint32_t v = 0; v < n; ++v)
+		if (area[v] > 0)
+			cells[(static_cast<size_t>(cellOf(pos_[v], 2)) * dim[1] + cellOf(pos_[v], 1)) * dim[0] + cellOf(pos_[v], 0)].push_back(v);
+	for (uint32_t v = 0; v < n; ++v) {
+		if (area[v] <= 0 || vmat_[v] == Material::MouthInterior)
+			continue;
+		const V3 &p = pos_[v], &nv = nrm[v];
+		const int cx = cellOf(p, 0), cy = cellOf(p, 1), cz = cellOf(p, 2);
+		double occ = 0;
+		for (int z = std::max(0, cz - 1); z <= std::min(dim[2] - 1, cz + 1); ++z)
+			for (int y = std::max(0, cy - 1); y <= std::min(dim[1] - 1, cy + 1); ++y)
+				for (int x = std::max(0, cx - 1); x <= std::min(dim[0] - 1, cx + 1); ++x)
+					for (uint32_t e : cells[(static_cast<size_t>(z) * dim[1] + y) * dim[0] + x]) {
+						const V3 d{pos_[e][0] - p[0], pos_[e][1] - p[1], pos_[e][2] - p[2]};
+						const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+						if (r2 < 1e-12 || r2 > kReach * kReach)
+							continue;
+						const double r = std::sqrt(r2);
+						const double cosR = (nv[0] * d[0] + nv[1] * d[1] + nv[2] * d[2]) / r;
+						if (cosR <= 0.05)
+							continue;
+						/* Two-sided: a lid occludes the eyeball with its back. */
+						const double cosE = std::fabs(nrm[e][0] * d[0] + nrm[e][1] * d[1] + nrm[e][2] * d[2]) / r;
+						const double fall = 1 - r / kReach;
+						occ += area[e] * cosE * (cosR - 0.05) / (kPi * r2 + area[e]) * fall * fall;
+					}
+		const double ao = 1 - std::exp(-s_.occlusionGain * occ);
+		/* The eyeballs a fifth as much, untinted: under the lids they turned grey-red (bloodshot). */
+		const bool eye = vmat_[v] == Material::EyeWhite || vmat_[v] == Material::Iris || vmat_[v] == Material::Pupil;
+		const double k = s_.occlusionStrength * ao * (eye ? 0.2 : 1.0), warm = eye ? 0.0 : 1.0;
+		std::array<float, 3> &c = rgb_[v];
+		/* Warmer in the shade: red loses least. */
+		c = {static_cast<float>(c[0] * (1 - (1 - 0.20 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
+		     static_cast<float>(c[2] * (1 - (1 + 0.05 * warm) * k))};
+		for (float &x : c)
+			x = std::max(x, 0.0f);
+	}
+}
+
 uint32_t HeadBuilder::nearestSkin(double x, double y) const
 {
 	uint32_t best = 0;
@@ -929,6 +1036,7 @@ ProceduralHead HeadBuilder::build()
 	pickLandmarks();
 	compressLowerFace();
 	buildNeck(); /* after compressLowerFace(): the neck keeps its length and leaves the frame */
+	bakeOcclusion(); /* last: on the final positions, the neck included */
 
 	/* Skin triangles take their material from their vertices (lips, brows, hair, lashes). */
 	for (size_t t = 0; t < head_.mesh.triangles.size(); ++t) {

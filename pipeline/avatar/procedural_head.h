@@ -51,6 +51,10 @@ struct HeadStyle {
 	float eyeOpenScale = 1.15f;      /* the lids' opening, on top of eyeScale (ada: the lids covered much of the iris) */
 	float hairSideBackRad = 0.20f;   /* the bob's front edge beside the cheeks set back (ada: in profile it hid the cheek) */
 	float craniumScale = 0.80f;      /* height of the skull above the forehead (ada: a tall skull made the face small) */
+	float hairClumpColumns = 5.0f;  /* columns per hair clump (the grooves' spacing) */
+	float hairClumpDepth = 0.22f;   /* the clumps' relief over the hair's thickness */
+	float occlusionStrength = 0.60f; /* baked ambient occlusion: the darkening of a fully occluded vertex */
+	float occlusionGain = 5.0f;      /* baked ambient occlusion: form-factor sum to occlusion, 1 - exp(-gain sum) */
 	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
 	std::array<float, 3> cheekRgb{0.66f, 0.33f, 0.27f};
 	std::array<float, 3> lipRgb{0.52f, 0.19f, 0.17f};
