@@ -69,10 +69,11 @@ std::vector<ControlTemplate> authoredTemplates()
 					    {44, 0, -0.004f, 0}, {14, 0.004f, 0.016f, 0.010f}, {15, 0, 0.012f, 0.004f},
 					    {13, 0.004f, 0.014f, 0.010f}}));
 	{
-		/* The upper lid travels most of the way to the lower one and slides forward over the eyeball. */
+		/* The upper lid travels all the way to the lower one and slides forward over the eyeball.
+		 * Session 7: 0.88 of the way left a pink gap under the closed lid's middle (at 4x). */
 		ControlTemplate b{"eyeBlink_L", {}};
-		b.moves.push_back({43, {0, 0, 0.036f}, 47, 0.88f});
-		b.moves.push_back({44, {0, 0, 0.036f}, 46, 0.88f});
+		b.moves.push_back({43, {0, 0, 0.036f}, 47, 1.1f});
+		b.moves.push_back({44, {0, 0, 0.036f}, 46, 1.1f});
 		b.moves.push_back({47, {0, 0, 0.008f}, 43, 0.12f});
 		b.moves.push_back({46, {0, 0, 0.008f}, 44, 0.12f});
 		t.push_back(b);
