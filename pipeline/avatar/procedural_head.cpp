@@ -148,7 +148,7 @@ private:
 	std::vector<Material> vmat_;
 	std::vector<double> theta_, phi_;
 	int rings_ = 0, columns_ = 0;
-	uint32_t gridBase_ = 0, topPole_ = 0, bottomPole_ = 0;
+	uint32_t gridBase_ = 0, topPole_ = 0, bottomPole_ = 0, neckFirst_ = 0;
 	Slit eye_[2], mouth_;
 	double eyeX_ = 0, eyeY_ = 0, eyeHalfW_ = 0, eyeRadius_ = 0, mouthY_ = 0, mouthHalfW_ = 0;
 	V3 eyeCentre_[2]{};
@@ -747,6 +747,7 @@ void HeadBuilder::buildNeck()
 	const double sc = s_.headScale;
 	const int seg = 36, rings = 7; /* straight but for the flare at the bottom */
 	uint32_t first = static_cast<uint32_t>(pos_.size());
+	neckFirst_ = first;
 	/* Narrower than the jaw (a neck as wide as the jaw read as a mannequin), set back under the
 	 * skull, darker just under the jaw where it would lie in the head's shadow. */
 	const double halfW = 0.060 * sc * s_.widthScale * s_.jawWidth * s_.neckWidth;
@@ -830,10 +831,14 @@ void HeadBuilder::compressLowerFace()
 void HeadBuilder::bakeOcclusion()
 {
 	const auto &tris = head_.mesh.triangles;
-	const size_t n = pos_.size();
+	/* Not the neck: its rings are 19 mm apart, so where it enters the head the occlusion jumped from
+	 * vertex to vertex (a jagged seam under the jaw); the neck's shade under the jaw is painted. */
+	const size_t n = neckFirst_ ? neckFirst_ : pos_.size();
 	std::vector<V3> nrm(n, V3{0, 0, 0});
 	std::vector<double> area(n, 0.0);
 	for (const auto &t : tris) {
+		if (t[0] >= n || t[1] >= n || t[2] >= n)
+			continue;
 		const V3 &a = pos_[t[0]], &b = pos_[t[1]], &c = pos_[t[2]];
 		const V3 e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
 		const V3 cr{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
@@ -853,8 +858,9 @@ void HeadBuilder::bakeOcclusion()
 	/* A uniform grid of kReach cells: each vertex looks at the 27 around its own. */
 	const double kReach = 0.016 * s_.headScale;
 	V3 lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
-	for (const V3 &p : pos_)
+	for (size_t v = 0; v < n; ++v)
 		for (int i = 0; i < 3; ++i) {
+			const V3 &p = pos_[v];
 			lo[i] = std::min(lo[i], p[i]);
 			hi[i] = std::max(hi[i], p[i]);
 		}
@@ -1036,7 +1042,7 @@ ProceduralHead HeadBuilder::build()
 	pickLandmarks();
 	compressLowerFace();
 	buildNeck(); /* after compressLowerFace(): the neck keeps its length and leaves the frame */
-	bakeOcclusion(); /* last: on the final positions, the neck included */
+	bakeOcclusion(); /* last: on the final positions */
 
 	/* Skin triangles take their material from their vertices (lips, brows, hair, lashes). */
 	for (size_t t = 0; t < head_.mesh.triangles.size(); ++t) {
