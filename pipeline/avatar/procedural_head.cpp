@@ -473,12 +473,12 @@ void HeadBuilder::colourSkin()
 			/* The colour is blended wherever the ramp is above zero, not only where the volume
 			 * starts: cut there, it jumped from skin to 60% hair within one ring (a stair-stepped
 			 * hairline). */
-			/* Clumps: the hair's thickness ripples across the columns, grooves that run from the
+			/* Clumps: the hair's thickness dips across the columns, grooves that run from the
 			 * crown to the edge, each clump a little different (one smooth shell read as a helmet).
 			 * Not over the crown, where the columns converge. The baked occlusion darkens the grooves. */
 			const double cw = 2 * kPi * c / s_.hairClumpColumns;
-			const double clump = std::cos(cw + 1.3 * std::sin(0.27 * cw)) * (0.75 + 0.5 * hash01(static_cast<int>(c / s_.hairClumpColumns), 11)) *
-					     smoothstep(22.0, 55.0, theta_[r]);
+			const double clumpAmp = (0.75 + 0.5 * hash01(static_cast<int>(c / s_.hairClumpColumns), 11)) * smoothstep(22.0, 55.0, theta_[r]);
+			const double clump = std::cos(cw + 1.3 * std::sin(0.27 * cw)) * clumpAmp;
 			if (hair > 0) {
 				double streak = (0.8 + 0.35 * hash01(c, 7) + 0.15 * hash01(r, c)) * (1 + 0.10 * clump);
 				/* The shadowed underside of the hair at the bob's edge. */
@@ -499,7 +499,9 @@ void HeadBuilder::colourSkin()
 				const double taper = std::min(0.6, 25.0 * s_.napeRiseM) * smoothstep(1.9, 2.9, aphi) * smoothstep(-0.01, hb, y);
 				double thick = s_.hairVolumeM * (1 + flare * smoothstep(0.02, hb, y)) * (1 - taper) *
 					       (1 - (1 - s_.backHairScale) * smoothstep(1.6, 2.6, aphi));
-				thick *= 1 + s_.hairClumpDepth * clump;
+				/* The grooves go in, the ridges stay at the shell: ridges standing out widened the
+				 * head's silhouette (1.3% more pixels in front, 2% more instructions a frame). */
+				thick *= 1 - s_.hairClumpDepth * (clumpAmp - clump);
 				double push = thick * volume * volume / std::max(len, 1e-6);
 				for (int i = 0; i < 3; ++i)
 					q[i] += dir[i] * push;

@@ -52,7 +52,7 @@ struct HeadStyle {
 	float hairSideBackRad = 0.20f;   /* the bob's front edge beside the cheeks set back (ada: in profile it hid the cheek) */
 	float craniumScale = 0.80f;      /* height of the skull above the forehead (ada: a tall skull made the face small) */
 	float hairClumpColumns = 5.0f;  /* columns per hair clump (the grooves' spacing) */
-	float hairClumpDepth = 0.22f;   /* the clumps' relief over the hair's thickness */
+	float hairClumpDepth = 0.14f;   /* the grooves' depth between the clumps, over the hair's thickness (times up to 2.5) */
 	float occlusionStrength = 0.60f; /* baked ambient occlusion: the darkening of a fully occluded vertex */
 	float occlusionGain = 5.0f;      /* baked ambient occlusion: form-factor sum to occlusion, 1 - exp(-gain sum) */
 	std::array<float, 3> skinRgb{0.62f, 0.40f, 0.30f};
