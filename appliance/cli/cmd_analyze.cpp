@@ -456,6 +456,15 @@ int analyze(int argc, char **argv)
 		     "brow refinement: the brows' outer ends look for their own edge (the default: they take their neighbour's shift)");
 	app.add_option("--brow-inner-end-neighbour", options.brows.innerEndNeighbourWeight,
 		       "brow refinement: the brows' inner ends take this share of their neighbour's shift (0: their own edge)");
+	app.add_flag("!--no-lid-refine", options.lids.enabled,
+		     "keep dlib's upper-lid points (the default moves them onto the lid's edge in the image, each eye alone, session 7)");
+	app.add_option("--lid-search", options.lids.searchIed, "lid refinement: half-length of the profile, inner eye distances");
+	app.add_option("--lid-strip", options.lids.stripIed, "lid refinement: half-width of the averaged strip, inner eye distances");
+	app.add_option("--lid-edge", options.lids.edgeIed, "lid refinement: half-span of the edge difference, inner eye distances");
+	app.add_option("--lid-min-contrast", options.lids.minContrast, "lid refinement: grey levels the edge needs");
+	app.add_option("--lid-topmost-share", options.lids.topmostShare,
+		       "lid refinement: the uppermost edge with this share of the strongest is taken (0: the strongest)");
+	app.add_option("--lid-edge-offset", options.lids.edgeOffsetIed, "lid refinement: the point is placed this far below the edge (ied)");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,

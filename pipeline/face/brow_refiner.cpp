@@ -19,11 +19,29 @@ float sample(const GrayView &img, float x, float y)
 	return top + fy * (bottom - top);
 }
 
-} /* namespace */
-
-bool BrowRefiner::findEdge(const std::array<float, kSamples> &s, int span, float *position) const noexcept
+/* The grey profile along `up` through c: kSamples means of kStripSamples taken along `across`. */
+void sampleProfile(const GrayView &img, const Eigen::Vector2f &c, const Eigen::Vector2f &up, const Eigen::Vector2f &across,
+		   float step, float stripStep, std::array<float, BrowRefiner::kSamples> *profile)
 {
-	/* edge[k]: the mean of the span above sample k minus the mean of the span below (up is +k). */
+	constexpr int kHalf = BrowRefiner::kHalfSamples, kStrip = BrowRefiner::kStripSamples;
+	for (int k = 0; k < BrowRefiner::kSamples; ++k) {
+		const Eigen::Vector2f q = c + float(k - kHalf) * step * up;
+		float sum = 0.0f;
+		for (int m = 0; m < kStrip; ++m) {
+			const Eigen::Vector2f r = q + float(m - kStrip / 2) * stripStep * across;
+			sum += sample(img, r.x(), r.y());
+		}
+		(*profile)[size_t(k)] = sum / float(kStrip);
+	}
+}
+
+/* The sub-pixel position, in samples from the profile's centre, of its strongest bright-above, dark-below
+ * edge (up is +k); false without one of minContrast grey levels inside the range. */
+bool findUpperEdge(const std::array<float, BrowRefiner::kSamples> &s, int span, float minContrast, float *position,
+		   float topmostShare = 0.0f)
+{
+	constexpr int kSamples = BrowRefiner::kSamples;
+	/* edge[k]: the mean of the span above sample k minus the mean of the span below. */
 	std::array<float, kSamples> edge{};
 	float best = -1.0f;
 	int bestK = -1;
@@ -39,15 +57,61 @@ bool BrowRefiner::findEdge(const std::array<float, kSamples> &s, int span, float
 			bestK = k;
 		}
 	}
+	/* topmostShare > 0: the uppermost local maximum with that share of the strongest (an open eye's
+	 * white above its lower lid is a second edge of the same polarity, below the upper lid's). */
+	if (topmostShare > 0.0f && best >= minContrast) {
+		for (int k = kSamples - span - 2; k > bestK; --k) {
+			if (edge[size_t(k)] >= topmostShare * best && edge[size_t(k)] >= edge[size_t(k - 1)] &&
+			    edge[size_t(k)] >= edge[size_t(k + 1)]) {
+				bestK = k;
+				best = edge[size_t(k)];
+				break;
+			}
+		}
+	}
 	/* At the end of the range the edge may lie beyond it: not a located band. */
-	if (bestK <= span || bestK >= kSamples - span - 1 || best < options_.minContrast)
+	if (bestK <= span || bestK >= kSamples - span - 1 || best < minContrast)
 		return false;
 	const float a = edge[size_t(bestK - 1)], b = edge[size_t(bestK)], c = edge[size_t(bestK + 1)];
 	const float den = a - 2.0f * b + c;
 	const float sub = den < 0.0f ? std::clamp(0.5f * (a - c) / den, -0.5f, 0.5f) : 0.0f;
-	*position = float(bestK - kHalfSamples) + sub;
+	*position = float(bestK - BrowRefiner::kHalfSamples) + sub;
 	return true;
 }
+
+/* The face's axes and the search's sampling, from the eye corners; false for a degenerate face. */
+struct SearchFrame {
+	float ied = 0.0f;
+	Eigen::Vector2f across, up;
+	float step = 0.0f, stripStep = 0.0f, reach = 0.0f;
+	int span = 1;
+};
+
+bool searchFrame(const LandmarkPoints &p, float searchIed, float stripIed, float edgeIed, float minIedPx, SearchFrame *f)
+{
+	constexpr int kHalf = BrowRefiner::kHalfSamples;
+	f->ied = (p[42] - p[39]).norm();
+	f->across = p[45] - p[36];
+	if (!(f->ied > std::max(2.0f, minIedPx)) || !(f->across.norm() > 2.0f))
+		return false;
+	f->across.normalize();
+	/* Image y points down: the face's up is the eye line turned a quarter anticlockwise on screen. */
+	f->up = Eigen::Vector2f(f->across.y(), -f->across.x());
+	f->step = searchIed * f->ied / float(kHalf);
+	f->stripStep = 2.0f * stripIed * f->ied / float(BrowRefiner::kStripSamples - 1);
+	f->span = std::clamp(int(std::lround(edgeIed / searchIed * float(kHalf))), 1, kHalf / 2);
+	f->reach = searchIed * f->ied + stripIed * f->ied + 1.0f;
+	return true;
+}
+
+/* A profile centred on c stays inside the image. */
+bool inside(const GrayView &img, const Eigen::Vector2f &c, float reach)
+{
+	return c.x() >= reach && c.y() >= reach && c.x() < float(img.width) - reach - 1.0f &&
+	       c.y() < float(img.height) - reach - 1.0f;
+}
+
+} /* namespace */
 
 int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 {
@@ -55,36 +119,20 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 	if (!options_.enabled || !img.data)
 		return 0;
 	LandmarkPoints &p = *points;
-	const float ied = (p[42] - p[39]).norm();
-	Eigen::Vector2f across = p[45] - p[36];
-	if (!(ied > std::max(2.0f, options_.minIedPx)) || !(across.norm() > 2.0f))
+	SearchFrame f;
+	if (!searchFrame(p, options_.searchIed, options_.stripIed, options_.edgeIed, options_.minIedPx, &f))
 		return 0;
-	across.normalize();
-	/* Image y points down: the face's up is the eye line turned a quarter anticlockwise on screen. */
-	const Eigen::Vector2f up(across.y(), -across.x());
-	const float step = options_.searchIed * ied / float(kHalfSamples);
-	const float stripStep = 2.0f * options_.stripIed * ied / float(kStripSamples - 1);
-	const int span = std::clamp(int(std::lround(options_.edgeIed / options_.searchIed * float(kHalfSamples))), 1,
-				    kHalfSamples / 2);
-	const float reach = options_.searchIed * ied + options_.stripIed * ied + 1.0f;
+	const float ied = f.ied, step = f.step;
+	const Eigen::Vector2f up = f.up;
 	std::array<float, kSamples> profile{};
 	std::array<bool, kCount> found{};
 	for (int i = kFirst; i <= kLast; ++i) {
 		const Eigen::Vector2f c = p[size_t(i)];
-		if (c.x() < reach || c.y() < reach || c.x() >= float(img.width) - reach - 1.0f ||
-		    c.y() >= float(img.height) - reach - 1.0f)
+		if (!inside(img, c, f.reach))
 			continue;
-		for (int k = 0; k < kSamples; ++k) {
-			const Eigen::Vector2f q = c + float(k - kHalfSamples) * step * up;
-			float sum = 0.0f;
-			for (int m = 0; m < kStripSamples; ++m) {
-				const Eigen::Vector2f r = q + float(m - kStripSamples / 2) * stripStep * across;
-				sum += sample(img, r.x(), r.y());
-			}
-			profile[size_t(k)] = sum / float(kStripSamples);
-		}
+		sampleProfile(img, c, up, f.across, step, f.stripStep, &profile);
 		float position;
-		found[size_t(i - kFirst)] = findEdge(profile, span, &position);
+		found[size_t(i - kFirst)] = findUpperEdge(profile, f.span, options_.minContrast, &position);
 		if (found[size_t(i - kFirst)])
 			shiftsPx_[size_t(i - kFirst)] = position * step - options_.edgeOffsetIed * ied;
 	}
@@ -122,6 +170,39 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 			p[size_t(kFirst + k)] += shiftsPx_[size_t(k)] * up;
 			++moved;
 		}
+	}
+	return moved;
+}
+
+int LidRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
+{
+	shiftsPx_.fill(0.0f);
+	if (!options_.enabled || !img.data)
+		return 0;
+	LandmarkPoints &p = *points;
+	SearchFrame f;
+	if (!searchFrame(p, options_.searchIed, options_.stripIed, options_.edgeIed, options_.minIedPx, &f))
+		return 0;
+	constexpr std::array<int, 4> kLid = {37, 38, 43, 44};
+	std::array<float, BrowRefiner::kSamples> profile{};
+	int moved = 0;
+	for (size_t eye = 0; eye < 2; ++eye) {
+		/* One profile through the lid's middle, its strip spanning both points: a point's own strip
+		 * found other edges (p44 fell 11-12 mm under a smile and under the other eye's blink). */
+		const int a = kLid[2 * eye], b = kLid[2 * eye + 1];
+		const Eigen::Vector2f c = 0.5f * (p[size_t(a)] + p[size_t(b)]);
+		if (!inside(img, c, f.reach))
+			continue;
+		sampleProfile(img, c, f.up, f.across, f.step, f.stripStep, &profile);
+		float position;
+		if (!findUpperEdge(profile, f.span, options_.minContrast, &position, options_.topmostShare))
+			continue;
+		const float shift = position * f.step - options_.edgeOffsetIed * f.ied;
+		for (int i : {a, b}) {
+			p[size_t(i)] += shift * f.up;
+			++moved;
+		}
+		shiftsPx_[2 * eye] = shiftsPx_[2 * eye + 1] = shift;
 	}
 	return moved;
 }

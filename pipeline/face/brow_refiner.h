@@ -67,11 +67,48 @@ public:
 	const std::array<float, kCount> &shiftsPx() const { return shiftsPx_; }
 
 private:
-	/* The sub-pixel position of the brow's upper edge along the profile, in samples from its centre. */
-	bool findEdge(const std::array<float, kSamples> &profile, int edgeSpan, float *position) const noexcept;
-
 	BrowRefinerOptions options_;
 	std::array<float, kCount> shiftsPx_{};
+};
+
+/**
+ * \brief How the upper-lid landmarks 37, 38 (right eye) and 43, 44 (left) are moved onto the lid's edge in
+ * the image (docs/pipeline.md, "Eyelids"). dlib's shape model couples the eyes: on a small face it closes
+ * both lids when one eye blinks (distance.json at 1.5 m: eyeBlink_R 1.0 during a left blink). The upper
+ * lid's edge, skin above and lashes or iris below, is the brows' polarity, so the same search finds it;
+ * each eye is searched alone. Lengths in inner eye distances, as BrowRefinerOptions.
+ */
+struct LidRefinerOptions {
+	bool enabled = true;
+	float searchIed = 0.4f;     /* half-length of the profile: a blink moves the lid about 0.3 ied */
+	float stripIed = 0.12f;     /* half-width of the strip across the lid's middle (37-38, 43-44) */
+	float edgeIed = 0.05f;
+	float minContrast = 6.0f;
+	/* The uppermost edge with this share of the strongest is the lid's (0: the strongest): an open eye's
+	 * white above the lower lid is an edge of the same polarity, which won on small faces. */
+	float topmostShare = 0.6f;
+	/* The refined point is placed this far below the edge: where dlib puts the upper-lid points on an open
+	 * eye on average (0.099 / 0.103 ied, left / right, on expressions.json's neutral frames), so the
+	 * eyelid measurements keep their priors (at 0 eyeWide read up to 1.0 while a person's own rest was learnt). */
+	float edgeOffsetIed = 0.1f;
+	float minIedPx = 0.0f;
+};
+
+/** \brief Refines the upper-lid points of both eyes, each eye alone. Allocates nothing. \context pipeline thread */
+class LidRefiner
+{
+public:
+	explicit LidRefiner(const LidRefinerOptions &options = {}) : options_(options) {}
+
+	/** \brief Move 37, 38, 43, 44 in place. \return how many of the 4 were moved */
+	int refine(const GrayView &image, LandmarkPoints *points) noexcept;
+
+	/** \brief The last refine()'s shift of 37, 38, 43, 44 along the face's up axis, pixels (0: kept). */
+	const std::array<float, 4> &shiftsPx() const { return shiftsPx_; }
+
+private:
+	LidRefinerOptions options_;
+	std::array<float, 4> shiftsPx_{};
 };
 
 } /* namespace facekiosk::pipeline */

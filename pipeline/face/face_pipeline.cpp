@@ -200,6 +200,7 @@ struct FacePipeline::Impl {
 	FacePipelineOptions options;
 	std::unique_ptr<LandmarkDetector> detector;
 	BrowRefiner browRefiner;
+	LidRefiner lidRefiner;
 	HeadSegmenter segmenter;
 	NearestReference genericHead;
 	Eigen::Vector3f genericCentroid{0, 0, 0};
@@ -538,6 +539,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 	/* After the fit: the tracked box follows the rigid landmarks only, so neither refinement feeds back. */
 	if (t.haveFace) {
 		browRefiner.refine(img, &t.points);
+		lidRefiner.refine(img, &t.points);
 		refineMouth(t);
 	}
 	return t.haveFace;
@@ -926,6 +928,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	Impl &m = *p->impl_;
 	m.options = options;
 	m.browRefiner = BrowRefiner(options.brows);
+	m.lidRefiner = LidRefiner(options.lids);
 	m.detector = std::move(detector);
 	m.segmenter = HeadSegmenter(options.segmenter);
 	if (m.segmenter.configure(options.width, options.height) < 0) {

@@ -78,6 +78,7 @@ struct FacePipelineOptions {
 	/* The brow points moved onto the brow's upper edge in the image after the landmark fit (enabled =
 	 * false: dlib's points, the behaviour before session 5; docs/pipeline.md "Brows"). */
 	BrowRefinerOptions brows;
+	LidRefinerOptions lids;
 	/* The outer mouth corners moved to where the image's lip colour ends, after each landmark fit
 	 * (docs/pipeline.md; lips.enabled = false: dlib's corners). */
 	LipRefinerOptions lips;

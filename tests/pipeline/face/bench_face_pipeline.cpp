@@ -156,8 +156,10 @@ void BM_LandmarkFitDlib(benchmark::State &state)
 	}
 }
 
-/* The brow refinement after the fit (session 5): lenna's fitted points, refined from dlib's each time. */
-void BM_BrowRefine(benchmark::State &state)
+/* A refinement after the fit (the brows, session 5; the upper lids, session 7): lenna's fitted points,
+ * refined from dlib's each time. */
+template <class Refiner>
+void refineBench(benchmark::State &state)
 {
 	FitInput in;
 	const auto det = fitInput(state, &in);
@@ -168,7 +170,7 @@ void BM_BrowRefine(benchmark::State &state)
 		state.SkipWithError("no fit");
 		return;
 	}
-	BrowRefiner refiner;
+	Refiner refiner;
 	int moved = 0;
 	for (auto _ : state) {
 		pts = fitted;
@@ -176,6 +178,16 @@ void BM_BrowRefine(benchmark::State &state)
 		benchmark::DoNotOptimize(pts);
 	}
 	state.counters["moved"] = moved;
+}
+
+void BM_BrowRefine(benchmark::State &state)
+{
+	refineBench<BrowRefiner>(state);
+}
+
+void BM_LidRefine(benchmark::State &state)
+{
+	refineBench<LidRefiner>(state);
 }
 
 /* The mouth corners refined from the lip colour (lip_refiner.h), both corners: the pipeline refines at most
@@ -227,6 +239,7 @@ BENCHMARK(BM_FacePipelineRgbOnly)->Arg(1)->Unit(benchmark::kMillisecond)->UseRea
 BENCHMARK(BM_LandmarkFitOurs)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LandmarkFitDlib)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_BrowRefine)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LidRefine)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LipRefiner)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DetectInHeadRegion)->Unit(benchmark::kMillisecond);
 

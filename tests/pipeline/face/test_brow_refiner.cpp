@@ -254,3 +254,112 @@ TEST(BrowMeasurements, RigidReferenceIgnoresTheBridgeAndFollowsTheBrow)
 	EXPECT_NEAR(browUp[size_t(Measurement::BrowInnerL)] - rest[size_t(Measurement::BrowInnerL)], 0.003f / ied, 1e-4f);
 	EXPECT_NEAR(browUp[size_t(Measurement::BrowInnerR)], rest[size_t(Measurement::BrowInnerR)], 1e-5f);
 }
+
+namespace {
+
+/* Skin grey with each eye a dark region (lashes and iris, or a closed lid's lash line) below its upper
+ * lid's edge at rightEdgeRow / leftEdgeRow (image rows; < 0: that eye has no edge). */
+std::vector<uint8_t> eyeImage(float rightEdgeRow, float rightDarkPx, float leftEdgeRow, float leftDarkPx)
+{
+	std::vector<uint8_t> img(size_t(kWidth) * kHeight, uint8_t(kSkin));
+	auto paint = [&](int x0, int x1, float edge, float dark) {
+		if (edge < 0.0f)
+			return;
+		for (int v = 0; v < kHeight; ++v)
+			for (int u = x0; u < x1; ++u) {
+				/* The row's share of [edge, edge + dark): the edge at sub-pixel. */
+				const float top = std::max(float(v) - 0.5f, edge), bottom = std::min(float(v) + 0.5f, edge + dark);
+				const float share = std::clamp(bottom - top, 0.0f, 1.0f);
+				img[size_t(v) * kWidth + u] = uint8_t(std::lround(kSkin + share * (kBrow - kSkin)));
+			}
+	};
+	paint(62, 88, rightEdgeRow, rightDarkPx);
+	paint(112, 138, leftEdgeRow, leftDarkPx);
+	return img;
+}
+
+/* dlib's upper-lid points on row 98 for both eyes. */
+LandmarkPoints eyeLandmarks()
+{
+	LandmarkPoints p = faceLandmarks(0.0f);
+	p[37] = {70, 98};
+	p[38] = {78, 98};
+	p[43] = {122, 98};
+	p[44] = {130, 98};
+	return p;
+}
+
+/* The point on the edge itself (the default places it dlib's mean offset below, tested apart). */
+LidRefinerOptions lidsOnEdge()
+{
+	LidRefinerOptions o;
+	o.edgeOffsetIed = 0.0f;
+	return o;
+}
+
+} /* namespace */
+
+/* dlib shut both lids' points half-way; the right eye is open (its lid's edge 3.4 px higher), the left
+ * closed (a lash line 2.6 px lower): each lid goes to its own eye's edge. */
+TEST(LidRefiner, EachEyesLidGoesToItsOwnEdge)
+{
+	const auto img = eyeImage(94.6f, 8.0f, 100.6f, 2.0f);
+	LandmarkPoints p = eyeLandmarks();
+	LidRefiner refiner(lidsOnEdge());
+	EXPECT_EQ(refiner.refine(view(img), &p), 4);
+	for (int i : {37, 38})
+		EXPECT_NEAR(p[size_t(i)].y(), 94.6f, 0.35f) << i;
+	for (int i : {43, 44})
+		EXPECT_NEAR(p[size_t(i)].y(), 100.6f, 0.35f) << i;
+	EXPECT_FLOAT_EQ(p[37].x(), 70.0f); /* moved along the face's up axis only */
+	EXPECT_NEAR(refiner.shiftsPx()[0], 3.4f, 0.35f); /* along the face's up axis */
+}
+
+TEST(LidRefiner, AnEyeWithoutAnEdgeKeepsItsPointsAndTheOffsetPlacesBelow)
+{
+	const auto img = eyeImage(-1.0f, 0.0f, 95.0f, 8.0f);
+	LandmarkPoints p = eyeLandmarks();
+	LidRefinerOptions o = lidsOnEdge();
+	o.edgeOffsetIed = 0.05f; /* 1.2 px at this face's 24 px */
+	LidRefiner refiner(o);
+	EXPECT_EQ(refiner.refine(view(img), &p), 2);
+	EXPECT_FLOAT_EQ(p[37].y(), 98.0f);
+	EXPECT_FLOAT_EQ(p[38].y(), 98.0f);
+	EXPECT_NEAR(p[43].y(), 96.2f, 0.35f);
+	EXPECT_NEAR(p[44].y(), 96.2f, 0.35f);
+}
+
+/* An open eye's white above its lower lid is a second edge of the lid's polarity, lower down: the lid's is
+ * the uppermost one with topmostShare of the strongest, even when the white's is stronger. */
+TEST(LidRefiner, TheUppermostEdgeIsTheLidsNotTheEyeWhitesBelowIt)
+{
+	auto img = eyeImage(94.6f, 3.0f, -1.0f, 0.0f); /* lashes 94.6-97.6, then the white, then */
+	for (int v = 101; v < 104; ++v)                /* the lower lid's dark rim, darker than the lashes */
+		for (int u = 62; u < 88; ++u)
+			img[size_t(v) * kWidth + u] = uint8_t(kBrow - 40.0f);
+	LandmarkPoints p = eyeLandmarks();
+	LidRefiner uppermost(lidsOnEdge());
+	EXPECT_EQ(uppermost.refine(view(img), &p), 2);
+	EXPECT_NEAR(p[37].y(), 94.6f, 0.35f);
+	LidRefinerOptions strongest = lidsOnEdge();
+	strongest.topmostShare = 0.0f;
+	p = eyeLandmarks();
+	LidRefiner(strongest).refine(view(img), &p);
+	EXPECT_NEAR(p[37].y(), 100.5f, 0.35f); /* the rim's edge (row 101 begins at 100.5): why the share exists */
+}
+
+TEST(LidRefiner, DisabledChangesNothingAndAllocatesNothing)
+{
+	const auto img = eyeImage(94.6f, 8.0f, 100.6f, 2.0f);
+	LandmarkPoints p = eyeLandmarks();
+	LidRefinerOptions disabled;
+	disabled.enabled = false;
+	LidRefiner off(disabled);
+	EXPECT_EQ(off.refine(view(img), &p), 0);
+	EXPECT_FLOAT_EQ(p[43].y(), 98.0f);
+	LidRefiner refiner(lidsOnEdge());
+	facekiosk::test::AllocCounter counter;
+	const int moved = refiner.refine(view(img), &p);
+	EXPECT_EQ(counter.count(), 0u);
+	EXPECT_EQ(moved, 4);
+}

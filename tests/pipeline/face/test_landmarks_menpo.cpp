@@ -216,7 +216,7 @@ TEST(LandmarksMenpo, MeanErrorOverAllImagesWithinFivePercentOfOuterEyeCorners)
 {
 	LandmarkDetector *detector = sharedDetector();
 	ASSERT_TRUE(detector);
-	double all = 0.0, allRefined = 0.0;
+	double all = 0.0, allRefined = 0.0, allLids = 0.0;
 	int nAll = 0;
 	for (const char *name : kImages) {
 		const Image im = load(name);
@@ -236,23 +236,29 @@ TEST(LandmarksMenpo, MeanErrorOverAllImagesWithinFivePercentOfOuterEyeCorners)
 		for (int k = 0; k < 2; ++k)
 			ASSERT_TRUE(detector->refit(im.view(), &fit));
 		const double e = normalisedError(fit, im.truth);
-		/* the pipeline's step after the fit: the brow points moved onto the brow's edge (session 5) */
+		/* the pipeline's steps after the fit: the brow points moved onto the brow's edge (session 5), then
+		 * the upper lids onto the lid's edge (session 7) */
 		LandmarkPoints refined = fit;
 		const int moved = BrowRefiner().refine(im.view(), &refined);
 		const double eRefined = normalisedError(refined, im.truth);
 		const double brow = browError(fit, im.truth), browRefined = browError(refined, im.truth);
+		const int lidsMoved = LidRefiner().refine(im.view(), &refined);
+		const double eLids = normalisedError(refined, im.truth);
 		std::printf("%-16s box: %-26s error / outer-eye distance = %.4f (one fit %.4f); brows refined (%d moved): "
-			    "%.4f, brow points %.4f -> %.4f\n",
-			    name, how.c_str(), e, e0, moved, eRefined, brow, browRefined);
+			    "%.4f, brow points %.4f -> %.4f; lids too (%d moved): %.4f\n",
+			    name, how.c_str(), e, e0, moved, eRefined, brow, browRefined, lidsMoved, eLids);
 		all += e;
 		allRefined += eRefined;
+		allLids += eLids;
 		++nAll;
 	}
-	std::printf("mean over all %d images: %.4f of the outer eye corner distance, %.4f with the brows refined\n", nAll,
-		    all / nAll, allRefined / nAll);
+	std::printf("mean over all %d images: %.4f of the outer eye corner distance, %.4f with the brows refined, "
+		    "%.4f with the brows and the upper lids refined\n",
+		    nAll, all / nAll, allRefined / nAll, allLids / nAll);
 	EXPECT_EQ(nAll, 4);
 	EXPECT_LE(all / nAll, 0.05);
 	EXPECT_LE(allRefined / nAll, 0.05);
+	EXPECT_LE(allLids / nAll, 0.05);
 }
 
 namespace {
