@@ -464,7 +464,10 @@ int analyze(int argc, char **argv)
 	app.add_option("--lid-min-contrast", options.lids.minContrast, "lid refinement: grey levels the edge needs");
 	app.add_option("--lid-topmost-share", options.lids.topmostShare,
 		       "lid refinement: the uppermost edge with this share of the strongest is taken (0: the strongest)");
-	app.add_option("--lid-edge-offset", options.lids.edgeOffsetIed, "lid refinement: the point is placed this far below the edge (ied)");
+	app.add_option("--lid-edge-offset", options.lids.edgeOffsetIed,
+		       "lid refinement with --lid-offset-rate 0: the point is placed this far below the edge (ied)");
+	app.add_option("--lid-offset-rate", options.lids.offsetRate,
+		       "lid refinement: EMA rate of the person's edge offset from dlib's points, taken off (0: the fixed --lid-edge-offset)");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,

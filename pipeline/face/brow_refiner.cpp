@@ -174,7 +174,7 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 	return moved;
 }
 
-int LidRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
+int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *offsets) noexcept
 {
 	shiftsPx_.fill(0.0f);
 	if (!options_.enabled || !img.data)
@@ -197,7 +197,15 @@ int LidRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 		float position;
 		if (!findUpperEdge(profile, f.span, options_.minContrast, &position, options_.topmostShare))
 			continue;
-		const float shift = position * f.step - options_.edgeOffsetIed * f.ied;
+		const float edgeIed = position * f.step / f.ied;
+		float offsetIed = options_.edgeOffsetIed;
+		if (offsets && options_.offsetRate > 0.0f) {
+			float &mean = offsets->meanIed[eye];
+			const float k = std::max(options_.offsetRate, 1.0f / float(++offsets->frames[eye]));
+			mean += k * (edgeIed - mean);
+			offsetIed = mean;
+		}
+		const float shift = (edgeIed - offsetIed) * f.ied;
 		for (int i : {a, b}) {
 			p[size_t(i)] += shift * f.up;
 			++moved;

@@ -87,11 +87,22 @@ struct LidRefinerOptions {
 	/* The uppermost edge with this share of the strongest is the lid's (0: the strongest): an open eye's
 	 * white above the lower lid is an edge of the same polarity, which won on small faces. */
 	float topmostShare = 0.6f;
-	/* The refined point is placed this far below the edge: where dlib puts the upper-lid points on an open
-	 * eye on average (0.099 / 0.103 ied, left / right, on expressions.json's neutral frames), so the
-	 * eyelid measurements keep their priors (at 0 eyeWide read up to 1.0 while a person's own rest was learnt). */
+	/* Where the refined point is placed against the edge, so that the eyelid measurements keep their
+	 * priors (at the edge itself eyeWide read up to 1.0 while a person's own rest was learnt). dlib's place
+	 * differs by face: 0.099 / 0.103 ied below the edge on the renders' open eyes (left / right,
+	 * expressions.json), 0.03-0.05 ied less on the real clips. So by default the offset is each person's own:
+	 * the edge's mean displacement from dlib's point, an EMA at offsetRate (the first frames averaged
+	 * evenly), is taken off, and a blink (or dlib's closing of the open eye) still moves the point by its
+	 * difference from that mean. offsetRate 0: a fixed edgeOffsetIed below the edge. */
+	float offsetRate = 0.01f;
 	float edgeOffsetIed = 0.1f;
 	float minIedPx = 0.0f;
+};
+
+/** \brief A person's learnt offset of the upper-lid edge from dlib's points (LidRefinerOptions::offsetRate). */
+struct LidOffsets {
+	std::array<float, 2> meanIed{}; /* right eye, left eye: the edge above dlib's point, inner eye distances */
+	std::array<int, 2> frames{};
 };
 
 /** \brief Refines the upper-lid points of both eyes, each eye alone. Allocates nothing. \context pipeline thread */
@@ -100,8 +111,11 @@ class LidRefiner
 public:
 	explicit LidRefiner(const LidRefinerOptions &options = {}) : options_(options) {}
 
-	/** \brief Move 37, 38, 43, 44 in place. \return how many of the 4 were moved */
-	int refine(const GrayView &image, LandmarkPoints *points) noexcept;
+	/**
+	 * \brief Move 37, 38, 43, 44 in place. \p offsets: the person's learnt offsets, updated (nullptr, or
+	 * offsetRate 0: the fixed edgeOffsetIed). \return how many of the 4 were moved
+	 */
+	int refine(const GrayView &image, LandmarkPoints *points, LidOffsets *offsets = nullptr) noexcept;
 
 	/** \brief The last refine()'s shift of 37, 38, 43, 44 along the face's up axis, pixels (0: kept). */
 	const std::array<float, 4> &shiftsPx() const { return shiftsPx_; }

@@ -62,6 +62,7 @@ struct Track {
 	MouthState mouth; /* how far the corners were moved to the lip colour's end, and the yaw's weight */
 	std::array<Eigen::Vector2f, 2> lipOffsetPx{}; /* corners 54, 48: the refined points' mean displacement from dlib's */
 	std::array<int, 2> lipOffsetFrames{};
+	LidOffsets lidOffsets; /* the upper lids' edge against dlib's points, this person's mean */
 	Landmarks lm;
 	Measurements meas{};
 	bool measValid = false;
@@ -256,6 +257,7 @@ struct FacePipeline::Impl {
 			t.pnpValid = false;
 			t.lm.valid = false;
 			t.lipOffsetFrames = {0, 0};
+			t.lidOffsets = LidOffsets{};
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
 		}
@@ -539,7 +541,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 	/* After the fit: the tracked box follows the rigid landmarks only, so neither refinement feeds back. */
 	if (t.haveFace) {
 		browRefiner.refine(img, &t.points);
-		lidRefiner.refine(img, &t.points);
+		lidRefiner.refine(img, &t.points, &t.lidOffsets);
 		refineMouth(t);
 	}
 	return t.haveFace;

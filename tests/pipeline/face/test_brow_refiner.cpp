@@ -363,3 +363,26 @@ TEST(LidRefiner, DisabledChangesNothingAndAllocatesNothing)
 	EXPECT_EQ(counter.count(), 0u);
 	EXPECT_EQ(moved, 4);
 }
+
+/* With a person's offsets the edge's mean place against dlib's point is taken off: the first frame leaves
+ * dlib's points where they are, and a lid that then closes by 6 px moves them by that much, less the
+ * small share of the move that the mean has learnt. */
+TEST(LidRefiner, APersonsOwnOffsetIsLearntAndAMoveStillReads)
+{
+	LidRefiner refiner; /* the defaults: offsetRate 0.01 */
+	LidOffsets offsets;
+	LandmarkPoints p = eyeLandmarks();
+	EXPECT_EQ(refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets), 4);
+	EXPECT_NEAR(p[37].y(), 98.0f, 1e-3f);
+	EXPECT_NEAR(p[43].y(), 98.0f, 1e-3f);
+	EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f); /* the edge above dlib's point, ied */
+	EXPECT_EQ(offsets.frames[1], 1);
+	for (int i = 0; i < 200; ++i) { /* the open eyes for a while: the mean settles at a rate of 0.01 */
+		p = eyeLandmarks();
+		refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets);
+	}
+	p = eyeLandmarks(); /* dlib keeps both lids open; the left one has closed (its lash line 6 px lower) */
+	refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
+	EXPECT_NEAR(p[37].y(), 98.0f, 0.35f);
+	EXPECT_NEAR(p[43].y(), 98.0f + 6.0f * 0.99f, 0.35f);
+}

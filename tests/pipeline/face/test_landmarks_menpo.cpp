@@ -237,7 +237,8 @@ TEST(LandmarksMenpo, MeanErrorOverAllImagesWithinFivePercentOfOuterEyeCorners)
 			ASSERT_TRUE(detector->refit(im.view(), &fit));
 		const double e = normalisedError(fit, im.truth);
 		/* the pipeline's steps after the fit: the brow points moved onto the brow's edge (session 5), then
-		 * the upper lids onto the lid's edge (session 7) */
+		 * the upper lids onto the lid's edge (session 7) at the fixed offset (the pipeline learns each
+		 * person's, which on one image leaves dlib's lids in place) */
 		LandmarkPoints refined = fit;
 		const int moved = BrowRefiner().refine(im.view(), &refined);
 		const double eRefined = normalisedError(refined, im.truth);
