@@ -73,7 +73,7 @@ private:
 
 /**
  * \brief How the upper-lid landmarks 37, 38 (right eye) and 43, 44 (left) are moved onto the lid's edge in
- * the image (docs/pipeline.md, "Eyelids"). dlib's shape model couples the eyes: on a small face it closes
+ * the image (docs/pipeline.md, "Upper lids"). dlib's shape model couples the eyes: on a small face it closes
  * both lids when one eye blinks (distance.json at 1.5 m: eyeBlink_R 1.0 during a left blink). The upper
  * lid's edge, skin above and lashes or iris below, is the brows' polarity, so the same search finds it;
  * each eye is searched alone. Lengths in inner eye distances, as BrowRefinerOptions.
