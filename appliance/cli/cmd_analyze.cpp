@@ -456,6 +456,15 @@ int analyze(int argc, char **argv)
 		     "brow refinement: the brows' outer ends look for their own edge (the default: they take their neighbour's shift)");
 	app.add_option("--brow-inner-end-neighbour", options.brows.innerEndNeighbourWeight,
 		       "brow refinement: the brows' inner ends take this share of their neighbour's shift (0: their own edge)");
+	app.add_flag("!--no-brow-anchor", options.browAnchor,
+		     "keep dlib's far brow on a turned face (the default searches its height at the person's own brow positions, session 8)");
+	app.add_option("--brow-anchor-frames", options.browAnchorFrames,
+		       "far brow: frames with depth whose brow points are averaged into the person's brow positions");
+	app.add_option("--brow-anchor-points", options.browAnchorPoints,
+		       "far brow: how many of its points, from the inner end, take the anchored search's height (1-5)")
+		->check(CLI::Range(1, 5));
+	app.add_option("--brow-anchor-search", options.browAnchorSearchIed,
+		       "far brow: half-length of the search around the projected brow position, inner eye distances");
 	app.add_flag("!--no-lid-refine", options.lids.enabled,
 		     "keep dlib's upper-lid points (the default moves them onto the lid's edge in the image, each eye alone, session 7)");
 	app.add_option("--lid-search", options.lids.searchIed, "lid refinement: half-length of the profile, inner eye distances");

@@ -63,6 +63,10 @@ struct Track {
 	std::array<Eigen::Vector2f, 2> lipOffsetPx{}; /* corners 54, 48: the refined points' mean displacement from dlib's */
 	std::array<int, 2> lipOffsetFrames{};
 	LidOffsets lidOffsets; /* the upper lids' edge against dlib's points, this person's mean */
+	/* The brow points' head-frame positions, averaged over the person's first frames lifted with depth
+	 * (FacePipelineOptions::browAnchor). */
+	std::array<Eigen::Vector3f, BrowRefiner::kCount> browHeadM{};
+	int browHeadFrames = 0;
 	Landmarks lm;
 	Measurements meas{};
 	bool measValid = false;
@@ -201,6 +205,8 @@ struct FacePipeline::Impl {
 	FacePipelineOptions options;
 	std::unique_ptr<LandmarkDetector> detector;
 	BrowRefiner browRefiner;
+	BrowRefiner anchoredBrowRefiner; /* options.brows with options.browAnchorSearchIed */
+	LandmarkPoints anchoredBrows{};
 	LidRefiner lidRefiner;
 	HeadSegmenter segmenter;
 	NearestReference genericHead;
@@ -258,6 +264,7 @@ struct FacePipeline::Impl {
 			t.lm.valid = false;
 			t.lipOffsetFrames = {0, 0};
 			t.lidOffsets = LidOffsets{};
+			t.browHeadFrames = 0;
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
 		}
@@ -270,6 +277,7 @@ struct FacePipeline::Impl {
 	void landmarkTrack(Track &t) noexcept;
 	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
 	void refineMouth(Track &t) noexcept;
+	void refineFarBrow(Track &t, const GrayView &img) noexcept;
 	void rememberDetection(Track &t, const PixelRect &box) noexcept;
 	PixelRect trackedBox(const Track &t) const noexcept;
 	bool liftWithDepth(Track &t) noexcept;
@@ -540,11 +548,54 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 		t.haveFace = detect();
 	/* After the fit: the tracked box follows the rigid landmarks only, so neither refinement feeds back. */
 	if (t.haveFace) {
-		browRefiner.refine(img, &t.points);
+		if (options.browAnchor && ctx.depth && t.poseValid && t.browHeadFrames >= options.browAnchorFrames)
+			refineFarBrow(t, img);
+		else
+			browRefiner.refine(img, &t.points);
 		lidRefiner.refine(img, &t.points, &t.lidOffsets);
 		refineMouth(t);
 	}
 	return t.haveFace;
+}
+
+/*
+ * The brows refined from the image (browRefiner), and on a turned face the far brow's inner points' heights
+ * taken from a second search centred on the person's own brow positions (Track::browHeadM) projected with
+ * this frame's pose, blended in by the yaw's weight (options.browAnchor). Along the eye line the points keep
+ * dlib's place: the brows' inward pull under browDown is read there. Facing the camera: browRefiner's alone.
+ */
+void FacePipeline::Impl::refineFarBrow(Track &t, const GrayView &img) noexcept
+{
+	const float yaw = headYawDeg(t), far = lipFarWeight(options.lips, yaw);
+	const LandmarkPoints dlib = t.points;
+	browRefiner.refine(img, &t.points);
+	Eigen::Vector2f across = dlib[45] - dlib[36];
+	if (!(far > 0.0f) || !(across.norm() > 2.0f))
+		return;
+	across.normalize();
+	/* The far brow: 17-21, the subject's right one, at negative yaw (the mouth corners' convention). */
+	const int first = yaw < 0.0f ? BrowRefiner::kFirst : BrowRefiner::kFirst + BrowRefiner::kCount / 2;
+	const ColorIntrinsics &K = options.intrinsics;
+	const FacePose posed = compose(t.rawPose, t.anchor);
+	LandmarkPoints &anchored = anchoredBrows;
+	anchored = dlib;
+	for (int k = 0; k < BrowRefiner::kCount; ++k) {
+		const Eigen::Vector3f cam = posed.rotation * t.browHeadM[size_t(k)] + posed.translationM;
+		if (!(cam.z() > 0.1f))
+			return;
+		anchored[size_t(BrowRefiner::kFirst + k)] =
+			Eigen::Vector2f(K.cx + K.fx * cam.x() / cam.z(), K.cy - K.fy * cam.y() / cam.z());
+	}
+	if (anchoredBrowRefiner.refine(img, &anchored) == 0)
+		return;
+	for (int i = first; i < first + BrowRefiner::kCount / 2; ++i) {
+		const int fromInner = yaw < 0.0f ? first + BrowRefiner::kCount / 2 - 1 - i : i - first;
+		if (fromInner >= options.browAnchorPoints)
+			continue;
+		Eigen::Vector2f q = anchored[size_t(i)];
+		q += (dlib[size_t(i)] - q).dot(across) * across;
+		t.points[size_t(i)] += far * (q - t.points[size_t(i)]);
+	}
 }
 
 /* The outer mouth corners from the image's lip colour (options.lips): dlib's shape model holds the far
@@ -808,6 +859,16 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		lifted = t.poseValid && liftWithDepth(t);
 		if (!lifted) /* too many holes at the landmarks: fall back to the RGB-only pose for this frame */
 			t.degraded = true;
+		else if (t.browHeadFrames < options.browAnchorFrames &&
+			 depthReliability(t.depthCoverage, options.sampleCoverageMin, options.sampleCoverageFull) >= 1.0f) {
+			/* Only frames with depth at nearly every landmark: nearer than the Kinect's range the pose
+			 * is biased by degrees, which would misplace the brows' positions for the rest of the visit. */
+			const float k = 1.0f / float(++t.browHeadFrames);
+			for (int i = 0; i < BrowRefiner::kCount; ++i) {
+				Eigen::Vector3f &m = t.browHeadM[size_t(i)];
+				m += k * (t.lm.headM[size_t(BrowRefiner::kFirst + i)] - m);
+			}
+		}
 	} else {
 		const PixelRect roi = t.haveFace ? expand(t.faceBox, 0.5f, w, h) : PixelRect{0, 0, w, h};
 		if (!fitFace(t, roi, 0.0f)) {
@@ -930,6 +991,9 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	Impl &m = *p->impl_;
 	m.options = options;
 	m.browRefiner = BrowRefiner(options.brows);
+	BrowRefinerOptions anchoredBrows = options.brows;
+	anchoredBrows.searchIed = options.browAnchorSearchIed;
+	m.anchoredBrowRefiner = BrowRefiner(anchoredBrows);
 	m.lidRefiner = LidRefiner(options.lids);
 	m.detector = std::move(detector);
 	m.segmenter = HeadSegmenter(options.segmenter);

@@ -205,3 +205,31 @@ TEST_P(TurnedFromTheStart, HeadPoseWithinTwoDegreesAndFiveMillimetres)
 
 INSTANTIATE_TEST_SUITE_P(FaceAccuracy, TurnedFromTheStart, ::testing::Values(25, -25),
 			 [](const ::testing::TestParamInfo<int> &i) { return i.param > 0 ? "Yaw25" : "YawMinus25"; });
+
+/* The far brow of a turned face (FacePipelineOptions::browAnchor): at -25 deg, a smile slides dlib's far brow
+ * points along the brow and its inner raise went unread (browInnerUp_R r 0.31 on yaw_right.json before
+ * session 8). Turned from the first frame; the person's brow positions are in after 2 s (30 frames). */
+TEST(FaceAccuracy, TheFarBrowOfATurnedFaceReadsItsInnerRaise)
+{
+	constexpr const char *kJson = R"({"seed": 9, "duration_s": 5.4, "fps": 15, "people": [{"id": 1, "keyframes": [
+	{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": -25, "pitch": 0, "roll": 0},
+	 "weights": {"browInnerUp_R": 0, "mouthSmile_L": 0, "mouthSmile_R": 0}},
+	{"t": 2.3, "weights": {"browInnerUp_R": 0}}, {"t": 2.7, "weights": {"browInnerUp_R": 1}},
+	{"t": 3.1, "weights": {"browInnerUp_R": 1}}, {"t": 3.5, "weights": {"browInnerUp_R": 0, "mouthSmile_L": 0}},
+	{"t": 3.9, "weights": {"mouthSmile_L": 1}}, {"t": 4.3, "weights": {"mouthSmile_L": 1}},
+	{"t": 4.7, "weights": {"mouthSmile_L": 0}}]}]})";
+	auto run = [&](bool anchor) {
+		FacePipelineOptions options;
+		options.browAnchor = anchor;
+		const ScenarioRun r = runScenario(kJson, 2.1, options, {Channel("browInnerUp_R")});
+		EXPECT_GE(r.found, r.scored - 1);
+		const Channel &c = r.channels[0];
+		const double rc = c.truth.empty() ? 0.0 : pearson(c.truth, c.estimate);
+		std::printf("brow anchor %s: browInnerUp_R r %.3f MAE %.3f over %zu frames\n", anchor ? "on " : "off", rc,
+			    c.mae(), c.truth.size());
+		return rc;
+	};
+	const double anchored = run(true), plain = run(false);
+	EXPECT_GE(anchored, 0.8);
+	EXPECT_GE(anchored - plain, 0.2) << "the anchored search is what reads the far brow";
+}
