@@ -465,6 +465,9 @@ int analyze(int argc, char **argv)
 		->check(CLI::Range(1, 5));
 	app.add_option("--brow-anchor-search", options.browAnchorSearchIed,
 		       "far brow: half-length of the search around the projected brow position, inner eye distances");
+	app.add_option("--icp-robust-scale", options.icp.robustScaleM,
+		       "ICP: residual scale of the pairs' robust weights, metres (0: equal weights, before session 8)");
+	app.add_flag("!--icp-huber", options.icp.robustTukey, "ICP: Huber's weights (the default: Tukey's biweight)");
 	app.add_flag("!--no-lid-refine", options.lids.enabled,
 		     "keep dlib's upper-lid points (the default moves them onto the lid's edge in the image, each eye alone, session 7)");
 	app.add_option("--lid-search", options.lids.searchIed, "lid refinement: half-length of the profile, inner eye distances");

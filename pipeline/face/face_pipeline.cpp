@@ -410,8 +410,12 @@ void FacePipeline::Impl::poseTrack(Track &t) noexcept
 		FacePose pose;
 		pose.translationM = c - genericCentroid;
 		const float rejects[3] = {io.firstFrameRejectM, 0.5f * io.firstFrameRejectM, io.rejectDistanceM};
+		/* The generic head differs from any face by more than the robust weights' scale, which is meant for
+		 * a face against its own first frame: equal weights here. */
+		IcpOptions generic = io;
+		generic.robustScaleM = 0.0f;
 		for (float rej : rejects)
-			alignIcp(cloud, genericHead, io.firstFrameIterations / 3 + 1, rej, io, &pose);
+			alignIcp(cloud, genericHead, io.firstFrameIterations / 3 + 1, rej, generic, &pose);
 		collectCloud(t, io.maxReferencePoints);
 		const Eigen::Matrix3f Rt = pose.rotation.transpose();
 		for (auto &p : cloud)

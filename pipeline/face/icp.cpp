@@ -160,6 +160,22 @@ int forEachPair(std::span<const Eigen::Vector3f> data, const NearestReference &r
 	return n;
 }
 
+/* The weight of a pair by its point-to-plane residual (IcpOptions::robustScaleM): Huber's, or Tukey's
+ * biweight, which gives nothing beyond the scale. */
+double robustWeight(float residualM, const IcpOptions &o) noexcept
+{
+	if (!(o.robustScaleM > 0.0f))
+		return 1.0;
+	const float a = std::fabs(residualM);
+	if (o.robustTukey) {
+		if (a >= o.robustScaleM)
+			return 0.0;
+		const float u = a / o.robustScaleM;
+		return double((1.0f - u * u) * (1.0f - u * u));
+	}
+	return a <= o.robustScaleM ? 1.0 : double(o.robustScaleM / a);
+}
+
 /* Linearised point-to-plane: minimise sum(((I + [w]x) x_i + v - m_j) . n_j)^2 in the head frame. */
 IcpResult alignPointToPlane(std::span<const Eigen::Vector3f> data, const NearestReference &reference,
 			    int maxIterations, float reject2, const IcpOptions &options, FacePose *pose) noexcept
@@ -179,8 +195,10 @@ IcpResult alignPointToPlane(std::span<const Eigen::Vector3f> data, const Nearest
 						  Eigen::Matrix<double, 6, 1> J;
 						  J.head<3>() = x.cross(nm).cast<double>();
 						  J.tail<3>() = nm.cast<double>();
-						  A += J * J.transpose();
-						  b += J * double((m - x).dot(nm));
+						  const float r = (m - x).dot(nm);
+						  const double w = robustWeight(r, options);
+						  A += w * J * J.transpose();
+						  b += w * J * double(r);
 					  });
 		result.iterations = it + 1;
 		result.inliers = n;

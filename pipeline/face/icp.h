@@ -25,6 +25,12 @@ struct IcpOptions {
 	bool useGrid = true;             /* false: query the FLANN tree directly (allocates per query) */
 	bool pointToPlane = true;        /* false: the paper's point-to-point SVD step (converges slower) */
 	int normalNeighbours = 10;       /* reference normals from this many neighbours */
+	/* Point-to-plane: each pair weighted by its residual, Tukey's biweight with this scale (robustTukey) or
+	 * Huber's (0: all pairs equal, before session 8). An open jaw moves the chin and the mouth's surface
+	 * against the person's first frame; with equal weights the fit tilted the whole head by up to 2.3 deg of
+	 * pitch, which moved every frontalised landmark (docs/ACCURACY.md, "Session 8"). */
+	float robustScaleM = 0.006f;
+	bool robustTukey = true;
 };
 
 /**

@@ -1,5 +1,7 @@
 /* Unit tests of the face pipeline's stages on inputs constructed here. */
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -114,6 +116,36 @@ TEST_P(IcpTest, RecoversAKnownPose)
 
 INSTANTIATE_TEST_SUITE_P(GridAndFlann, IcpTest,
 			 ::testing::Values(std::make_tuple(true, true), std::make_tuple(false, true), std::make_tuple(true, false)));
+
+/* An open jaw against the person's own first frame (IcpOptions::robustScaleM): the chin's points move by
+ * a centimetre, the rest of the head not at all. Equal weights tilt the whole head towards the chin. */
+TEST(IcpRobust, AnOpenJawDoesNotTiltTheHead)
+{
+	const std::vector<Eigen::Vector3f> model = makeGenericHeadModel(0.003f);
+	const FacePose truth = FacePose::fromEuler(20 * kDeg, 0, 0, {0.0f, 0.0f, 0.9f});
+	std::vector<Eigen::Vector3f> data;
+	for (size_t i = 0; i < model.size(); i += 5) {
+		Eigen::Vector3f p = model[i];
+		if (p.y() < -0.045f) /* below the mouth: the jaw drops and swings back */
+			p += Eigen::Vector3f(0.0f, -0.010f, 0.004f) * std::min(1.0f, (-0.045f - p.y()) / 0.02f);
+		data.push_back(truth.rotation * p + truth.translationM);
+	}
+	auto errorDeg = [&](float robustScaleM) {
+		IcpOptions o;
+		o.robustScaleM = robustScaleM;
+		NearestReference ref;
+		EXPECT_EQ(ref.build(model, o), 0);
+		FacePose pose = truth; /* tracking: warm-started at the last frame's pose */
+		pose.translationM += Eigen::Vector3f(0.002f, -0.001f, 0.0f);
+		alignIcp(data, ref, 10, o.rejectDistanceM, o, &pose);
+		return angleBetweenDeg(pose.rotation, truth.rotation);
+	};
+	const float robust = errorDeg(IcpOptions{}.robustScaleM), equal = errorDeg(0.0f);
+	std::printf("rotation error: robust %.2f deg, equal weights %.2f deg\n", robust, equal);
+	/* Measured 0.80 against 1.92 deg (the points just below the mouth move by less than the scale). */
+	EXPECT_LT(robust, 1.0f);
+	EXPECT_LT(robust, 0.6f * equal);
+}
 
 TEST(FacePose, EulerRoundTripAndConvention)
 {
