@@ -26,9 +26,10 @@ double smooth01(double e0, double e1, double x)
  * (the Laplacian keeps the surface's detail and moves the surplus out): the lower cheek swelled in
  * three-quarter views. So: the apple, below the outer half of the eye, rises and comes forward, and
  * the forward push under the corner is taken out. Lengths in units of the face size (outer eye
- * corners); the skin only, one side (sign: +1 the subject's left, mouthSmile_L).
+ * corners); the skin only, one side (sign: +1 the subject's left, mouthSmile_L). Session 8 adds the
+ * nasolabial fold beside the raised corner (fold: its depth, 1 for ada).
  */
-void sculptSmile(Avatar &a, const std::string &shapeName, double sign)
+void sculptSmile(Avatar &a, const std::string &shapeName, double sign, double fold)
 {
 	auto shape = std::find_if(a.shapes.begin(), a.shapes.end(), [&](const AvatarShape &s) { return s.name == shapeName; });
 	if (shape == a.shapes.end())
@@ -49,6 +50,13 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign)
 	const double cornerY = L(54)[1], cornerX = sign * L(54)[0];
 	/* The apple: under the eye's outer half, about a third of the way down to the corner. */
 	const double appleX = eyeX + 0.06 * f, appleY = eyeY - 0.26 * f;
+	/* The nasolabial fold (session 8), in the neutral face: from just outside the nose wing (35) down
+	 * and out to beside and a little below the corner, where the smile's skin ends up lateral to
+	 * the raised corner. */
+	const double foldX0 = sign * L(35)[0] + 0.06 * f, foldY0 = L(35)[1] + 0.05 * f;
+	const double foldX1 = cornerX + 0.15 * f, foldY1 = cornerY - 0.02 * f;
+	const double foldLen = std::hypot(foldX1 - foldX0, foldY1 - foldY0);
+	const double foldUx = (foldX1 - foldX0) / foldLen, foldUy = (foldY1 - foldY0) / foldLen;
 	std::vector<std::array<float, 3>> d(n, {0, 0, 0});
 	std::vector<uint8_t> stored(n, 0);
 	for (size_t i = 0; i < shape->vertices.size(); ++i) {
@@ -64,8 +72,21 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign)
 			continue;
 		const double ax = (x - appleX) / (0.13 * f), ay = (y - appleY) / (0.10 * f);
 		const double apple = side * std::exp(-0.5 * (ax * ax + ay * ay));
-		d[v][1] += static_cast<float>(0.034 * f * apple);
-		d[v][2] += static_cast<float>(0.045 * f * apple);
+		/* Session 8: 0.030 forward (was 0.045): in pip's three-quarter smile the far cheek bulged
+		 * out of the silhouette. A little more lift instead. */
+		d[v][1] += static_cast<float>(0.040 * f * apple);
+		d[v][2] += static_cast<float>(0.030 * f * apple);
+		/* The fold: the cheek beside it bunches forward over a narrow groove (across > 0 is the cheek's
+		 * side), faded in from the wing and out beyond the corner. Without it the smile did not read
+		 * from the cheeks and the lower cheek looked flat in front. */
+		const double rx = x - foldX0, ry = y - foldY0;
+		const double along = (rx * foldUx + ry * foldUy) / foldLen, across = (ry * foldUx - rx * foldUy) / f;
+		const double fade = smooth01(0.05, 0.30, along) * (1 - smooth01(0.85, 1.20, along));
+		if (fade > 0) {
+			const double pad = smooth01(0.0, 0.05, across) * std::exp(-0.5 * std::pow(std::max(0.0, across - 0.05) / 0.09, 2));
+			const double groove = std::exp(-0.5 * std::pow(across / 0.020, 2));
+			d[v][2] += static_cast<float>(fold * side * fade * f * (0.022 * pad - 0.006 * groove));
+		}
 		/* Under the corner and out to the jaw line: no forward swelling. */
 		const double below = side * smooth01(cornerY - 0.03 * f, cornerY - 0.12 * f, y) * smooth01(cornerX - 0.25 * f, cornerX, x);
 		if (d[v][2] > 0)
@@ -114,8 +135,10 @@ std::optional<Avatar> buildDefaultAvatar(const std::string &name)
 		log().error("default avatar {}: {}", name, error);
 		return a;
 	}
-	sculptSmile(*a, "mouthSmile_L", 1.0);
-	sculptSmile(*a, "mouthSmile_R", -1.0);
+	/* pip's fold softer: at ada's depth it aged the cartoon's round face. */
+	const double fold = name == "pip" ? 0.6 : 1.0;
+	sculptSmile(*a, "mouthSmile_L", 1.0, fold);
+	sculptSmile(*a, "mouthSmile_R", -1.0, fold);
 	return a;
 }
 

@@ -394,8 +394,16 @@ void HeadBuilder::colourSkin()
 			 * under the nose, the sides of the nose, the lid crease, under the lower lip and the chin. */
 			const std::array<float, 3> shade = mixRgb(s_.skinRgb, {0.10f, 0.04f, 0.03f}, 0.55);
 			const double ns = s_.noseScale, nb = s_.noseBaseWidth, tl = s_.noseTipLiftM;
-			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns * nb, -0.0418 + 0.6 * tl, 0.0026 * ns * nb, 0.0015));
-			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.009 * ns * nb, 0.0022));
+			/* Session 8: the nostrils a warm dark, not near-black, and the shade under the nose only
+			 * under its middle (0.30 over 7 mm each side, 0.80 nostrils): with the baked occlusion
+			 * the nose's base read as one dark grey band, a smudge. The wings lighter on top, where
+			 * they face the light, and the skin above the lip lighter (it faces up). */
+			col = mixRgb(col, {0.16f, 0.05f, 0.04f}, 0.62 * gauss(ax, y, 0.0066 * ns * nb, -0.0418 + 0.6 * tl, 0.0023 * ns * nb, 0.0014));
+			col = mixRgb(col, shade, 0.16 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.0045 * ns * nb, 0.0022));
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.86f, 0.78f}, 0.30),
+				     0.45 * gauss(ax, y, 0.0125 * ns * nb, -0.0365 + 0.5 * tl, 0.0030 * ns * nb, 0.0024));
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.86f, 0.78f}, 0.22),
+				     0.50 * gauss(ax, y, 0.0045, mouthY_ + 0.0155, 0.0060, 0.0030));
 			/* Session 7: the sides darker (0.16) and a light line down the ridge to the tip: the nose
 			 * read faint in the front view. */
 			col = mixRgb(col, shade, 0.26 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
@@ -766,12 +774,16 @@ void HeadBuilder::buildNeck()
 		/* The two neck muscles (sternocleidomastoid) run from behind the ears down to the
 		 * throat's front: a low ridge each side, a plain tube read as a post. */
 		const double muscleAt = 1.55 - 1.15 * smoothstep(-0.095 * sc, -0.170 * sc, y);
+		/* Session 8: darker towards the bottom of the frame and at the sides, as if under the
+		 * head's and the collar's shade: a neck lit evenly all the way down read as a long post. */
+		const double low = 0.45 * smoothstep(-0.115 * sc, -0.170 * sc, y);
 		for (int k = 0; k < seg; ++k) {
 			double a = 2 * kPi * k / seg;
 			const double da = std::fabs(std::remainder(a, 2 * kPi)) - muscleAt;
 			const double muscle = 1 + 0.07 * std::exp(-0.5 * da * da / (0.26 * 0.26));
+			const double sides = 0.30 * std::pow(std::fabs(std::sin(a)), 3.0);
 			add({halfW * flare * muscle * std::sin(a), y, zc + halfD * (1 + 0.15 * (flare - 1)) * muscle * std::cos(a)},
-			    mixRgb(s_.skinRgb, shadow, dark), Material::Skin);
+			    mixRgb(s_.skinRgb, shadow, std::min(1.0, dark + low + sides * (1 - dark))), Material::Skin);
 		}
 	}
 	for (int r = 0; r < rings; ++r)
@@ -902,9 +914,10 @@ void HeadBuilder::bakeOcclusion()
 		const bool eye = vmat_[v] == Material::EyeWhite || vmat_[v] == Material::Iris || vmat_[v] == Material::Pupil;
 		const double k = s_.occlusionStrength * ao * (eye ? 0.2 : 1.0), warm = eye ? 0.0 : 1.0;
 		std::array<float, 3> &c = rgb_[v];
-		/* Warmer in the shade: red loses least. */
-		c = {static_cast<float>(c[0] * (1 - (1 - 0.20 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
-		     static_cast<float>(c[2] * (1 - (1 + 0.05 * warm) * k))};
+		/* Warmer in the shade: red loses least. Session 8: more so (red 0.65 of the others' loss,
+		 * was 0.80; blue 1.10, was 1.05): the shade under the nose read as a grey-brown smudge. */
+		c = {static_cast<float>(c[0] * (1 - (1 - 0.35 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
+		     static_cast<float>(c[2] * (1 - (1 + 0.10 * warm) * k))};
 		for (float &x : c)
 			x = std::max(x, 0.0f);
 	}
