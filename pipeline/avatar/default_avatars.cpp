@@ -55,6 +55,8 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign, double fo
 	 * the raised corner. */
 	const double foldX0 = sign * L(35)[0] + 0.06 * f, foldY0 = L(35)[1] + 0.05 * f;
 	const double foldX1 = cornerX + 0.15 * f, foldY1 = cornerY - 0.02 * f;
+	/* The upper lip: from the lips' meeting line (62) to its border (51). */
+	const double slitY = L(62)[1], borderY = L(51)[1];
 	const double foldLen = std::hypot(foldX1 - foldX0, foldY1 - foldY0);
 	const double foldUx = (foldX1 - foldX0) / foldLen, foldUy = (foldY1 - foldY0) / foldLen;
 	std::vector<std::array<float, 3>> d(n, {0, 0, 0});
@@ -87,6 +89,11 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign, double fo
 			const double groove = std::exp(-0.5 * std::pow(across / 0.020, 2));
 			d[v][2] += static_cast<float>(fold * side * fade * f * (0.022 * pad - 0.006 * groove));
 		}
+		/* The upper lip a little taller (session 8): the smile stretched it into a thin line, and
+		 * the mouth's corners read as smeared points. Its border rises, the meeting line stays. */
+		const double wide = std::max(0.0, 1 - (x / cornerX) * (x / cornerX));
+		const double lip = smooth01(slitY, borderY, y) * (1 - smooth01(borderY + 0.02 * f, borderY + 0.07 * f, y));
+		d[v][1] += static_cast<float>(side * 0.012 * f * lip * std::sqrt(wide));
 		/* Under the corner and out to the jaw line: no forward swelling. */
 		const double below = side * smooth01(cornerY - 0.03 * f, cornerY - 0.12 * f, y) * smooth01(cornerX - 0.25 * f, cornerX, x);
 		if (d[v][2] > 0)

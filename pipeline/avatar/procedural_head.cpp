@@ -129,6 +129,7 @@ private:
 		    const std::function<std::array<float, 3>(int ring)> &rgb,
 		    const std::function<Material(int ring)> &material);
 	void buildMouth();
+	void snapLipBorder();
 	void buildEye(int side);
 	void buildTeeth(bool upper);
 	void buildNeck();
@@ -835,6 +836,31 @@ void HeadBuilder::compressLowerFace()
 	compressHeights(0.050 * s_.headScale, 0.020 * s_.headScale, s_.craniumScale, 1);
 }
 
+/* Session 8: the ring nearest the upper lip's border moved onto it, column by column (by up to 0.4
+ * of the gap to the next ring), with the relief's depth at the new height: the lip colour's edge then
+ * runs along a ring, a smooth curve, where it crossed the rings in steps (the cupid's bow was
+ * jagged at 4x and in the 1280x720 frame). Not near the corners, where the border meets the slit. */
+void HeadBuilder::snapLipBorder()
+{
+	const Slit &sl = mouth_;
+	for (int c = sl.c0 + 1; c < sl.c1; ++c) {
+		const double x = pos_[grid(sl.row, c)][0];
+		const double w = 1 - smoothstep(0.60 * mouthHalfW_, 0.85 * mouthHalfW_, std::fabs(x));
+		if (w <= 0)
+			continue;
+		const double yU = upperLipY(x);
+		int best = sl.row - 1;
+		for (int r = std::max(1, sl.row - 8); r < sl.row; ++r)
+			if (std::fabs(pos_[grid(r, c)][1] - yU) < std::fabs(pos_[grid(best, c)][1] - yU))
+				best = r;
+		V3 &p = pos_[grid(best, c)];
+		const double up = pos_[grid(best - 1, c)][1] - p[1], down = p[1] - pos_[grid(best + 1, c)][1];
+		const double y = p[1] + w * std::clamp(yU - p[1], -0.4 * down, 0.4 * up);
+		p[2] += faceRelief(p[0], y) - faceRelief(p[0], p[1]);
+		p[1] = y;
+	}
+}
+
 /* Ambient occlusion baked into the vertex colours (the renderer has no shadows, so every hollow was
  * lit like a cheek): each vertex, as a disk of a third of its triangles' area, occludes the vertices
  * within kReach that see it above their tangent plane, by the disk's form factor (Bunnell's
@@ -886,6 +912,8 @@ void HeadBuilder::bakeOcclusion()
 	for (uint32_t v = 0; v < n; ++v)
 		if (area[v] > 0)
 			cells[(static_cast<size_t>(cellOf(pos_[v], 2)) * dim[1] + cellOf(pos_[v], 1)) * dim[0] + cellOf(pos_[v], 0)].push_back(v);
+	const V3 noseBase = pos_[head_.landmarks[33]];
+	const double noseBaseW = std::fabs(pos_[head_.landmarks[35]][0] - pos_[head_.landmarks[31]][0]);
 	for (uint32_t v = 0; v < n; ++v) {
 		if (area[v] <= 0 || vmat_[v] == Material::MouthInterior)
 			continue;
@@ -909,15 +937,24 @@ void HeadBuilder::bakeOcclusion()
 						const double fall = 1 - r / kReach;
 						occ += area[e] * cosE * (cosR - 0.05) / (kPi * r2 + area[e]) * fall * fall;
 					}
+		/* Session 8: light bounced off the upper lip onto the nose's underside, which faces down,
+		 * away from the key light: lit by the ambient and the fill alone, the nose's base read as
+		 * a dark grey band in front. Skin that faces down near the base is lighter and warmer. */
+		if (vmat_[v] == Material::Skin && p[2] > 0 && nv[1] < 0) {
+			const double bounce = -nv[1] * gauss(p[0], p[1], 0, noseBase[1] + 0.004 * s_.headScale, 0.6 * noseBaseW, 0.005 * s_.headScale);
+			rgb_[v] = {static_cast<float>(rgb_[v][0] * (1 + 0.95 * bounce)), static_cast<float>(rgb_[v][1] * (1 + 0.68 * bounce)),
+				   static_cast<float>(rgb_[v][2] * (1 + 0.58 * bounce))};
+		}
 		const double ao = 1 - std::exp(-s_.occlusionGain * occ);
 		/* The eyeballs a fifth as much, untinted: under the lids they turned grey-red (bloodshot). */
 		const bool eye = vmat_[v] == Material::EyeWhite || vmat_[v] == Material::Iris || vmat_[v] == Material::Pupil;
 		const double k = s_.occlusionStrength * ao * (eye ? 0.2 : 1.0), warm = eye ? 0.0 : 1.0;
 		std::array<float, 3> &c = rgb_[v];
-		/* Warmer in the shade: red loses least. Session 8: more so (red 0.65 of the others' loss,
-		 * was 0.80; blue 1.10, was 1.05): the shade under the nose read as a grey-brown smudge. */
-		c = {static_cast<float>(c[0] * (1 - (1 - 0.35 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
-		     static_cast<float>(c[2] * (1 - (1 + 0.10 * warm) * k))};
+		/* Warmer in the shade: red loses least. Session 8: more so (red 0.72 of the others' loss,
+		 * was 0.80; blue 1.08, was 1.05; 0.65 and 1.10 reddened the lids): the shade under the nose read
+		 * as a grey-brown smudge. */
+		c = {static_cast<float>(c[0] * (1 - (1 - 0.28 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
+		     static_cast<float>(c[2] * (1 - (1 + 0.08 * warm) * k))};
 		for (float &x : c)
 			x = std::max(x, 0.0f);
 	}
@@ -1028,6 +1065,7 @@ ProceduralHead HeadBuilder::build()
 	/* Skin quads; slits are cut afterwards by redirecting the quads below a slit to the lower side. */
 	openEyes();
 	buildMouth(); /* cuts the mouth slit (no triangles reference it yet) and sews the bag */
+	snapLipBorder();
 
 	auto lowerSide = [this](int r, int c) -> uint32_t {
 		const Slit *slits[3] = {&eye_[0], &eye_[1], &mouth_};
