@@ -919,7 +919,7 @@ void HeadBuilder::bakeOcclusion()
 			continue;
 		const V3 &p = pos_[v], &nv = nrm[v];
 		const int cx = cellOf(p, 0), cy = cellOf(p, 1), cz = cellOf(p, 2);
-		double occ = 0;
+		double occ = 0, convex = 0, weight = 0;
 		for (int z = std::max(0, cz - 1); z <= std::min(dim[2] - 1, cz + 1); ++z)
 			for (int y = std::max(0, cy - 1); y <= std::min(dim[1] - 1, cy + 1); ++y)
 				for (int x = std::max(0, cx - 1); x <= std::min(dim[0] - 1, cx + 1); ++x)
@@ -930,6 +930,10 @@ void HeadBuilder::bakeOcclusion()
 							continue;
 						const double r = std::sqrt(r2);
 						const double cosR = (nv[0] * d[0] + nv[1] * d[1] + nv[2] * d[2]) / r;
+						/* How far the neighbours fall below the tangent plane: convexity. */
+						const double near = (1 - r / kReach) * area[e];
+						convex -= near * cosR;
+						weight += near;
 						if (cosR <= 0.05)
 							continue;
 						/* Two-sided: a lid occludes the eyeball with its back. */
@@ -945,6 +949,12 @@ void HeadBuilder::bakeOcclusion()
 			rgb_[v] = {static_cast<float>(rgb_[v][0] * (1 + 0.95 * bounce)), static_cast<float>(rgb_[v][1] * (1 + 0.68 * bounce)),
 				   static_cast<float>(rgb_[v][2] * (1 + 0.58 * bounce))};
 		}
+		/* Session 8: convex skin a little lighter (the cheekbones, the nose's tip and ridge, the
+		 * chin, the brow ridge): the hollows were darkened, the high points were not, so under the
+		 * frontal key the face read flat. Up to 10%, from a mean fall of 0.06 to 0.25 of the distance. */
+		if (vmat_[v] == Material::Skin && weight > 0)
+			for (float &x : rgb_[v])
+				x = static_cast<float>(x * (1 + 0.10 * smoothstep(0.06, 0.25, convex / weight)));
 		const double ao = 1 - std::exp(-s_.occlusionGain * occ);
 		/* The eyeballs a fifth as much, untinted: under the lids they turned grey-red (bloodshot). */
 		const bool eye = vmat_[v] == Material::EyeWhite || vmat_[v] == Material::Iris || vmat_[v] == Material::Pupil;
