@@ -94,6 +94,14 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign, double fo
 		const double wide = std::max(0.0, 1 - (x / cornerX) * (x / cornerX));
 		const double lip = smooth01(slitY, borderY, y) * (1 - smooth01(borderY + 0.02 * f, borderY + 0.07 * f, y));
 		d[v][1] += static_cast<float>(side * 0.012 * f * lip * std::sqrt(wide));
+		/* The cheek's side does not widen (session 8): the corner's pull out carried the cheek from
+		 * beside the corner to the jaw's side 3-5 mm outwards (pip), the far cheek's bulge in
+		 * three-quarters. 70% of the outward move is taken out from 0.10 to 0.25 face sizes out of
+		 * the corner, from under the corner's jaw line to below the eye. */
+		const double cheekSide = side * smooth01(cornerX + 0.10 * f, cornerX + 0.25 * f, x) *
+					 smooth01(cornerY - 0.30 * f, cornerY - 0.15 * f, y) * (1 - smooth01(eyeY - 0.12 * f, eyeY - 0.02 * f, y));
+		if (sign * d[v][0] > 0)
+			d[v][0] = static_cast<float>(d[v][0] * (1 - 0.70 * cheekSide));
 		/* Under the corner and out to the jaw line: no forward swelling. */
 		const double below = side * smooth01(cornerY - 0.03 * f, cornerY - 0.12 * f, y) * smooth01(cornerX - 0.25 * f, cornerX, x);
 		if (d[v][2] > 0)
