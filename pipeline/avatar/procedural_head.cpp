@@ -129,6 +129,7 @@ private:
 		    const std::function<std::array<float, 3>(int ring)> &rgb,
 		    const std::function<Material(int ring)> &material);
 	void buildMouth();
+	void snapLipBorder();
 	void buildEye(int side);
 	void buildTeeth(bool upper);
 	void buildNeck();
@@ -394,8 +395,16 @@ void HeadBuilder::colourSkin()
 			 * under the nose, the sides of the nose, the lid crease, under the lower lip and the chin. */
 			const std::array<float, 3> shade = mixRgb(s_.skinRgb, {0.10f, 0.04f, 0.03f}, 0.55);
 			const double ns = s_.noseScale, nb = s_.noseBaseWidth, tl = s_.noseTipLiftM;
-			col = mixRgb(col, {0.08f, 0.03f, 0.025f}, 0.80 * gauss(ax, y, 0.0068 * ns * nb, -0.0418 + 0.6 * tl, 0.0026 * ns * nb, 0.0015));
-			col = mixRgb(col, shade, 0.30 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.009 * ns * nb, 0.0022));
+			/* Session 8: the nostrils a warm dark, not near-black, and the shade under the nose only
+			 * under its middle (0.30 over 7 mm each side, 0.80 nostrils): with the baked occlusion
+			 * the nose's base read as one dark grey band, a smudge. The wings lighter on top, where
+			 * they face the light, and the skin above the lip lighter (it faces up). */
+			col = mixRgb(col, {0.16f, 0.05f, 0.04f}, 0.62 * gauss(ax, y, 0.0066 * ns * nb, -0.0418 + 0.6 * tl, 0.0023 * ns * nb, 0.0014));
+			col = mixRgb(col, shade, 0.16 * gauss(x, y, 0, -0.0455 + 0.6 * tl, 0.0045 * ns * nb, 0.0022));
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.86f, 0.78f}, 0.30),
+				     0.45 * gauss(ax, y, 0.0125 * ns * nb, -0.0365 + 0.5 * tl, 0.0030 * ns * nb, 0.0024));
+			col = mixRgb(col, mixRgb(s_.skinRgb, {1.0f, 0.86f, 0.78f}, 0.22),
+				     0.50 * gauss(ax, y, 0.0045, mouthY_ + 0.0155, 0.0060, 0.0030));
 			/* Session 7: the sides darker (0.16) and a light line down the ridge to the tip: the nose
 			 * read faint in the front view. */
 			col = mixRgb(col, shade, 0.26 * gauss(ax, y, 0.0105 * ns * std::sqrt(s_.noseBridgeWidth), -0.022, 0.0035, 0.010));
@@ -766,12 +775,16 @@ void HeadBuilder::buildNeck()
 		/* The two neck muscles (sternocleidomastoid) run from behind the ears down to the
 		 * throat's front: a low ridge each side, a plain tube read as a post. */
 		const double muscleAt = 1.55 - 1.15 * smoothstep(-0.095 * sc, -0.170 * sc, y);
+		/* Session 8: darker towards the bottom of the frame and at the sides, as if under the
+		 * head's and the collar's shade: a neck lit evenly all the way down read as a long post. */
+		const double low = 0.45 * smoothstep(-0.115 * sc, -0.170 * sc, y);
 		for (int k = 0; k < seg; ++k) {
 			double a = 2 * kPi * k / seg;
 			const double da = std::fabs(std::remainder(a, 2 * kPi)) - muscleAt;
 			const double muscle = 1 + 0.07 * std::exp(-0.5 * da * da / (0.26 * 0.26));
+			const double sides = 0.30 * std::pow(std::fabs(std::sin(a)), 3.0);
 			add({halfW * flare * muscle * std::sin(a), y, zc + halfD * (1 + 0.15 * (flare - 1)) * muscle * std::cos(a)},
-			    mixRgb(s_.skinRgb, shadow, dark), Material::Skin);
+			    mixRgb(s_.skinRgb, shadow, std::min(1.0, dark + low + sides * (1 - dark))), Material::Skin);
 		}
 	}
 	for (int r = 0; r < rings; ++r)
@@ -821,6 +834,31 @@ void HeadBuilder::compressLowerFace()
 	/* A lower skull (ada): a tall cranium over the face made the face look small. Above the
 	 * hairline's middle, so the forehead keeps its height. */
 	compressHeights(0.050 * s_.headScale, 0.020 * s_.headScale, s_.craniumScale, 1);
+}
+
+/* Session 8: the ring nearest the upper lip's border moved onto it, column by column (by up to 0.4
+ * of the gap to the next ring), with the relief's depth at the new height: the lip colour's edge then
+ * runs along a ring, a smooth curve, where it crossed the rings in steps (the cupid's bow was
+ * jagged at 4x and in the 1280x720 frame). Not near the corners, where the border meets the slit. */
+void HeadBuilder::snapLipBorder()
+{
+	const Slit &sl = mouth_;
+	for (int c = sl.c0 + 1; c < sl.c1; ++c) {
+		const double x = pos_[grid(sl.row, c)][0];
+		const double w = 1 - smoothstep(0.60 * mouthHalfW_, 0.85 * mouthHalfW_, std::fabs(x));
+		if (w <= 0)
+			continue;
+		const double yU = upperLipY(x);
+		int best = sl.row - 1;
+		for (int r = std::max(1, sl.row - 8); r < sl.row; ++r)
+			if (std::fabs(pos_[grid(r, c)][1] - yU) < std::fabs(pos_[grid(best, c)][1] - yU))
+				best = r;
+		V3 &p = pos_[grid(best, c)];
+		const double up = pos_[grid(best - 1, c)][1] - p[1], down = p[1] - pos_[grid(best + 1, c)][1];
+		const double y = p[1] + w * std::clamp(yU - p[1], -0.4 * down, 0.4 * up);
+		p[2] += faceRelief(p[0], y) - faceRelief(p[0], p[1]);
+		p[1] = y;
+	}
 }
 
 /* Ambient occlusion baked into the vertex colours (the renderer has no shadows, so every hollow was
@@ -874,12 +912,14 @@ void HeadBuilder::bakeOcclusion()
 	for (uint32_t v = 0; v < n; ++v)
 		if (area[v] > 0)
 			cells[(static_cast<size_t>(cellOf(pos_[v], 2)) * dim[1] + cellOf(pos_[v], 1)) * dim[0] + cellOf(pos_[v], 0)].push_back(v);
+	const V3 noseBase = pos_[head_.landmarks[33]];
+	const double noseBaseW = std::fabs(pos_[head_.landmarks[35]][0] - pos_[head_.landmarks[31]][0]);
 	for (uint32_t v = 0; v < n; ++v) {
 		if (area[v] <= 0 || vmat_[v] == Material::MouthInterior)
 			continue;
 		const V3 &p = pos_[v], &nv = nrm[v];
 		const int cx = cellOf(p, 0), cy = cellOf(p, 1), cz = cellOf(p, 2);
-		double occ = 0;
+		double occ = 0, convex = 0, weight = 0;
 		for (int z = std::max(0, cz - 1); z <= std::min(dim[2] - 1, cz + 1); ++z)
 			for (int y = std::max(0, cy - 1); y <= std::min(dim[1] - 1, cy + 1); ++y)
 				for (int x = std::max(0, cx - 1); x <= std::min(dim[0] - 1, cx + 1); ++x)
@@ -890,6 +930,10 @@ void HeadBuilder::bakeOcclusion()
 							continue;
 						const double r = std::sqrt(r2);
 						const double cosR = (nv[0] * d[0] + nv[1] * d[1] + nv[2] * d[2]) / r;
+						/* How far the neighbours fall below the tangent plane: convexity. */
+						const double near = (1 - r / kReach) * area[e];
+						convex -= near * cosR;
+						weight += near;
 						if (cosR <= 0.05)
 							continue;
 						/* Two-sided: a lid occludes the eyeball with its back. */
@@ -897,14 +941,30 @@ void HeadBuilder::bakeOcclusion()
 						const double fall = 1 - r / kReach;
 						occ += area[e] * cosE * (cosR - 0.05) / (kPi * r2 + area[e]) * fall * fall;
 					}
+		/* Session 8: light bounced off the upper lip onto the nose's underside, which faces down,
+		 * away from the key light: lit by the ambient and the fill alone, the nose's base read as
+		 * a dark grey band in front. Skin that faces down near the base is lighter and warmer. */
+		if (vmat_[v] == Material::Skin && p[2] > 0 && nv[1] < 0) {
+			const double bounce = -nv[1] * gauss(p[0], p[1], 0, noseBase[1] + 0.004 * s_.headScale, 0.6 * noseBaseW, 0.005 * s_.headScale);
+			rgb_[v] = {static_cast<float>(rgb_[v][0] * (1 + 0.95 * bounce)), static_cast<float>(rgb_[v][1] * (1 + 0.68 * bounce)),
+				   static_cast<float>(rgb_[v][2] * (1 + 0.58 * bounce))};
+		}
+		/* Session 8: convex skin a little lighter (the cheekbones, the nose's tip and ridge, the
+		 * chin, the brow ridge): the hollows were darkened, the high points were not, so under the
+		 * frontal key the face read flat. Up to 10%, from a mean fall of 0.06 to 0.25 of the distance. */
+		if (vmat_[v] == Material::Skin && weight > 0)
+			for (float &x : rgb_[v])
+				x = static_cast<float>(x * (1 + 0.10 * smoothstep(0.06, 0.25, convex / weight)));
 		const double ao = 1 - std::exp(-s_.occlusionGain * occ);
 		/* The eyeballs a fifth as much, untinted: under the lids they turned grey-red (bloodshot). */
 		const bool eye = vmat_[v] == Material::EyeWhite || vmat_[v] == Material::Iris || vmat_[v] == Material::Pupil;
 		const double k = s_.occlusionStrength * ao * (eye ? 0.2 : 1.0), warm = eye ? 0.0 : 1.0;
 		std::array<float, 3> &c = rgb_[v];
-		/* Warmer in the shade: red loses least. */
-		c = {static_cast<float>(c[0] * (1 - (1 - 0.20 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
-		     static_cast<float>(c[2] * (1 - (1 + 0.05 * warm) * k))};
+		/* Warmer in the shade: red loses least. Session 8: more so (red 0.72 of the others' loss,
+		 * was 0.80; blue 1.08, was 1.05; 0.65 and 1.10 reddened the lids): the shade under the nose read
+		 * as a grey-brown smudge. */
+		c = {static_cast<float>(c[0] * (1 - (1 - 0.28 * warm) * k)), static_cast<float>(c[1] * (1 - k)),
+		     static_cast<float>(c[2] * (1 - (1 + 0.08 * warm) * k))};
 		for (float &x : c)
 			x = std::max(x, 0.0f);
 	}
@@ -1015,6 +1075,7 @@ ProceduralHead HeadBuilder::build()
 	/* Skin quads; slits are cut afterwards by redirecting the quads below a slit to the lower side. */
 	openEyes();
 	buildMouth(); /* cuts the mouth slit (no triangles reference it yet) and sews the bag */
+	snapLipBorder();
 
 	auto lowerSide = [this](int r, int c) -> uint32_t {
 		const Slit *slits[3] = {&eye_[0], &eye_[1], &mouth_};
