@@ -624,7 +624,9 @@ void FacePipeline::Impl::refineMouth(Track &t) noexcept
 			t.points[size_t(index[i])] -= w * t.lipOffsetPx[i];
 		}
 	}
-	t.mouth.yawWeight = lipFarWeight(options.lips, headYawDeg(t));
+	const float yaw = headYawDeg(t);
+	t.mouth.yawWeight = lipFarWeight(options.lips, yaw);
+	t.mouth.farSide = yaw > 0.0f ? 1 : yaw < 0.0f ? -1 : 0;
 }
 
 bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept

@@ -43,17 +43,20 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 		const float k = defs.browNoseTipWeight;
 		bridge = k * P(30).y() + (g[27].y() - k * g[30].y());
 	}
-	/* On a turned face the nose wanders against the brows (MeasurementDefinitions::browHeadWeight). */
-	const Eigen::Vector2f browRef(towardsHead(P(27).x(), g[27].x(), defs.browHeadWeight),
-				      towardsHead(bridge, g[27].y(), defs.browHeadWeight));
-	bridge = browRef.y();
+	/* On a turned face the nose wanders against the brows (MeasurementDefinitions::browHeadWeight, and
+	 * browFarHeadWeight for the far brow). */
+	auto reference = [&](float weight) {
+		return Eigen::Vector2f(towardsHead(P(27).x(), g[27].x(), weight), towardsHead(bridge, g[27].y(), weight));
+	};
+	const Eigen::Vector2f nearRef = reference(defs.browHeadWeight), farRef = reference(defs.browFarHeadWeight);
+	const Eigen::Vector2f &refL = mouth.farSide > 0 ? farRef : nearRef, &refR = mouth.farSide < 0 ? farRef : nearRef;
 	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
-	set(Measurement::BrowEyeL, defs.browDistance ? (browL - browRef).norm() : browL.y() - bridge);
-	set(Measurement::BrowEyeR, defs.browDistance ? (browR - browRef).norm() : browR.y() - bridge);
-	set(Measurement::BrowInnerL, P(22).y() - bridge);
-	set(Measurement::BrowInnerR, P(21).y() - bridge);
-	set(Measurement::BrowOuterL, P(26).y() - bridge);
-	set(Measurement::BrowOuterR, P(17).y() - bridge);
+	set(Measurement::BrowEyeL, defs.browDistance ? (browL - refL).norm() : browL.y() - refL.y());
+	set(Measurement::BrowEyeR, defs.browDistance ? (browR - refR).norm() : browR.y() - refR.y());
+	set(Measurement::BrowInnerL, P(22).y() - refL.y());
+	set(Measurement::BrowInnerR, P(21).y() - refR.y());
+	set(Measurement::BrowOuterL, P(26).y() - refL.y());
+	set(Measurement::BrowOuterR, P(17).y() - refR.y());
 	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
 	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.87 -> 0.94, docs/ACCURACY.md). */
 	if (defs.upperLidFromBridge) {

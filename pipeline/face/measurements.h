@@ -104,12 +104,18 @@ struct MeasurementDefinitions {
 	float lidHeadWeight = 0.5f;
 	float browHeadWeight = 0.0f;
 	float upperLipHeadWeight = 1.0f;
+	/* The same for the far brow of a turned face alone (session 8). Once the robust ICP held the head frame
+	 * still under an open jaw, the head frame in place of the nose gained the far brows (yaw_right
+	 * browDown_R 0.78 -> 0.94, head_pose 0.81 -> 0.91) and lost no cell; for the near brow it lost
+	 * browDown_L at -25 deg (docs/ACCURACY.md, "Session 8"). 0: the nose, as the near brow. */
+	float browFarHeadWeight = 1.0f;
 };
 
 /** \brief Per frame: how the mouth corners were found and how far the head is turned. */
 struct MouthState {
 	std::array<float, 2> refinedWeight{}; /* how far corners 54 (L) and 48 (R) were moved to their image refinement */
 	float yawWeight = 0.0f;                /* 0 facing the camera .. 1 turned by 25 deg or more (lipFarWeight()) */
+	int farSide = 0;                       /* +1: the subject's left is farther from the camera, -1: the right */
 };
 
 /**

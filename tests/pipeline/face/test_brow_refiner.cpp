@@ -255,6 +255,42 @@ TEST(BrowMeasurements, RigidReferenceIgnoresTheBridgeAndFollowsTheBrow)
 	EXPECT_NEAR(browUp[size_t(Measurement::BrowInnerR)], rest[size_t(Measurement::BrowInnerR)], 1e-5f);
 }
 
+/* On a turned face the far brow is measured against the head frame (browFarHeadWeight), the near one
+ * against the nose: a nose that wanders moves the near brow's measurements only. */
+TEST(BrowMeasurements, TheFarBrowOfATurnedFaceIgnoresTheNose)
+{
+	Landmarks lm;
+	for (int i = 0; i < kLandmarkCount; ++i)
+		lm.headM[size_t(i)] = genericFace68()[size_t(i)];
+	Landmarks noseUp = lm;
+	for (int i = 27; i <= 35; ++i)
+		noseUp.headM[size_t(i)].y() += 0.003f;
+	const MeasurementDefinitions defs;
+	ASSERT_GT(defs.browFarHeadWeight, 0.0f);
+	for (const int farSide : {+1, -1}) {
+		SCOPED_TRACE(farSide > 0 ? "left brow far" : "right brow far");
+		MouthState turned;
+		turned.yawWeight = 1.0f;
+		turned.farSide = farSide;
+		Measurements rest, moved;
+		ASSERT_TRUE(computeMeasurements(lm, &rest, 0.0f, defs, turned));
+		ASSERT_TRUE(computeMeasurements(noseUp, &moved, 0.0f, defs, turned));
+		const auto farInner = farSide > 0 ? Measurement::BrowInnerL : Measurement::BrowInnerR;
+		const auto nearInner = farSide > 0 ? Measurement::BrowInnerR : Measurement::BrowInnerL;
+		const auto farEye = farSide > 0 ? Measurement::BrowEyeL : Measurement::BrowEyeR;
+		EXPECT_NEAR(moved[size_t(farInner)], rest[size_t(farInner)], 1e-5f);
+		EXPECT_NEAR(moved[size_t(farEye)], rest[size_t(farEye)], 1e-5f);
+		/* Half the nose tip's rise (browNoseTipWeight 0.5) lowers the near brow's reading. */
+		EXPECT_LT(moved[size_t(nearInner)], rest[size_t(nearInner)] - 0.02f);
+	}
+	/* Facing the camera both brows follow the nose. */
+	Measurements rest, moved;
+	ASSERT_TRUE(computeMeasurements(lm, &rest, 0.0f, defs, MouthState{}));
+	ASSERT_TRUE(computeMeasurements(noseUp, &moved, 0.0f, defs, MouthState{}));
+	EXPECT_LT(moved[size_t(Measurement::BrowInnerL)], rest[size_t(Measurement::BrowInnerL)] - 0.02f);
+	EXPECT_LT(moved[size_t(Measurement::BrowInnerR)], rest[size_t(Measurement::BrowInnerR)] - 0.02f);
+}
+
 namespace {
 
 /* Skin grey with each eye a dark region (lashes and iris, or a closed lid's lash line) below its upper
