@@ -457,14 +457,15 @@ int analyze(int argc, char **argv)
 	app.add_option("--brow-inner-end-neighbour", options.brows.innerEndNeighbourWeight,
 		       "brow refinement: the brows' inner ends take this share of their neighbour's shift (0: their own edge)");
 	app.add_flag("!--no-brow-anchor", options.browAnchor,
-		     "keep dlib's far brow on a turned face (the default searches its height at the person's own brow positions, session 8)");
+		     "keep dlib's inner brow points on a turned face (the default searches their height at the person's own brow positions, session 8)");
 	app.add_option("--brow-anchor-frames", options.browAnchorFrames,
-		       "far brow: frames with depth whose brow points are averaged into the person's brow positions");
+		       "brow anchors: frames with depth whose brow points are averaged into the person's brow positions");
 	app.add_option("--brow-anchor-points", options.browAnchorPoints,
-		       "far brow: how many of its points, from the inner end, take the anchored search's height (1-5)")
+		       "brow anchors: how many points of each brow, from its inner end, take the anchored search's height (1-5)")
 		->check(CLI::Range(1, 5));
 	app.add_option("--brow-anchor-search", options.browAnchorSearchIed,
-		       "far brow: half-length of the search around the projected brow position, inner eye distances");
+		       "brow anchors: half-length of the search around the projected brow position, inner eye distances");
+	app.add_flag("--brow-anchor-far-only", options.browAnchorFarOnly, "brow anchors: the far brow alone");
 	app.add_option("--icp-robust-scale", options.icp.robustScaleM,
 		       "ICP: residual scale of the pairs' robust weights, metres (0: equal weights, before session 8)");
 	app.add_flag("!--icp-huber", options.icp.robustTukey, "ICP: Huber's weights (the default: Tukey's biweight)");

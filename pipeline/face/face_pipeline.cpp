@@ -277,7 +277,7 @@ struct FacePipeline::Impl {
 	void landmarkTrack(Track &t) noexcept;
 	bool fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept;
 	void refineMouth(Track &t) noexcept;
-	void refineFarBrow(Track &t, const GrayView &img) noexcept;
+	void refineTurnedBrows(Track &t, const GrayView &img) noexcept;
 	void rememberDetection(Track &t, const PixelRect &box) noexcept;
 	PixelRect trackedBox(const Track &t) const noexcept;
 	bool liftWithDepth(Track &t) noexcept;
@@ -553,7 +553,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 	/* After the fit: the tracked box follows the rigid landmarks only, so neither refinement feeds back. */
 	if (t.haveFace) {
 		if (options.browAnchor && ctx.depth && t.poseValid && t.browHeadFrames >= options.browAnchorFrames)
-			refineFarBrow(t, img);
+			refineTurnedBrows(t, img);
 		else
 			browRefiner.refine(img, &t.points);
 		lidRefiner.refine(img, &t.points, &t.lidOffsets);
@@ -563,12 +563,12 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 }
 
 /*
- * The brows refined from the image (browRefiner), and on a turned face the far brow's inner points' heights
+ * The brows refined from the image (browRefiner), and on a turned face the brows' inner points' heights
  * taken from a second search centred on the person's own brow positions (Track::browHeadM) projected with
  * this frame's pose, blended in by the yaw's weight (options.browAnchor). Along the eye line the points keep
  * dlib's place: the brows' inward pull under browDown is read there. Facing the camera: browRefiner's alone.
  */
-void FacePipeline::Impl::refineFarBrow(Track &t, const GrayView &img) noexcept
+void FacePipeline::Impl::refineTurnedBrows(Track &t, const GrayView &img) noexcept
 {
 	const float yaw = headYawDeg(t), far = lipFarWeight(options.lips, yaw);
 	const LandmarkPoints dlib = t.points;
@@ -592,8 +592,11 @@ void FacePipeline::Impl::refineFarBrow(Track &t, const GrayView &img) noexcept
 	}
 	if (anchoredBrowRefiner.refine(img, &anchored) == 0)
 		return;
-	for (int i = first; i < first + BrowRefiner::kCount / 2; ++i) {
-		const int fromInner = yaw < 0.0f ? first + BrowRefiner::kCount / 2 - 1 - i : i - first;
+	for (int i = BrowRefiner::kFirst; i <= BrowRefiner::kLast; ++i) {
+		const bool isFar = i >= first && i < first + BrowRefiner::kCount / 2;
+		if (!isFar && options.browAnchorFarOnly)
+			continue;
+		const int fromInner = i <= 21 ? 21 - i : i - 22; /* 21 and 22 are the brows' inner ends */
 		if (fromInner >= options.browAnchorPoints)
 			continue;
 		Eigen::Vector2f q = anchored[size_t(i)];

@@ -78,18 +78,20 @@ struct FacePipelineOptions {
 	/* The brow points moved onto the brow's upper edge in the image after the landmark fit (enabled =
 	 * false: dlib's points, the behaviour before session 5; docs/pipeline.md "Brows"). */
 	BrowRefinerOptions brows;
-	/* On a turned face the far brow's inner browAnchorPoints points take their height from a search centred
-	 * on the person's own brow positions (their head-frame mean over the first browAnchorFrames frames with
+	/* On a turned face the brows' inner browAnchorPoints points take their height from a search centred on
+	 * the person's own brow positions (their head-frame mean over the first browAnchorFrames frames with
 	 * depth at nearly every landmark) projected with each frame's head pose, not on dlib's points; blended in
-	 * with the mouth corners' yaw ramp (LipRefinerOptions startDeg, fullDeg). dlib slides the far brow's inner
-	 * points along and across the brow of a turned face (p20, p21 by 5-8 mm under either smile at -25 deg
-	 * yaw), where browRefiner's search then reads another part of the brow, or none (browInnerUp_R r 0.31 at
-	 * -25 deg). The points keep dlib's place along the eye line: browDown's inward pull is read there, and
-	 * all five anchored lost browDown. With depth only; false: before session 8 (docs/ACCURACY.md, session 8). */
+	 * with the mouth corners' yaw ramp (LipRefinerOptions startDeg, fullDeg). dlib slides a turned face's
+	 * inner brow points along and across the brow (the far brow's p20, p21 by 5-8 mm under either smile at
+	 * -25 deg yaw, the near brow's p22 3 mm outwards at the top of its own raise), where browRefiner's search
+	 * then reads another part of the brow, or none (browInnerUp_R r 0.31 at -25 deg). The points keep dlib's
+	 * place along the eye line: browDown's inward pull is read there, and all five anchored lost browDown.
+	 * With depth only; false: before session 8 (docs/ACCURACY.md, session 8). */
 	bool browAnchor = true;
 	int browAnchorFrames = 30;
-	int browAnchorPoints = 2;          /* from the brow's inner end: 21, 20 (right brow) or 22, 23 (left) */
+	int browAnchorPoints = 2;          /* from each brow's inner end: 21, 20 (right brow) and 22, 23 (left) */
 	float browAnchorSearchIed = 0.5f;  /* the search's half-length around the projected brow point */
+	bool browAnchorFarOnly = false;    /* the far brow alone (session 8's first version) */
 	LidRefinerOptions lids;
 	/* The outer mouth corners moved to where the image's lip colour ends, after each landmark fit
 	 * (docs/pipeline.md; lips.enabled = false: dlib's corners). */
