@@ -629,7 +629,9 @@ void FacePipeline::Impl::refineMouth(Track &t) noexcept
 	}
 	const float yaw = headYawDeg(t);
 	t.mouth.yawWeight = lipFarWeight(options.lips, yaw);
-	t.mouth.farSide = yaw > 0.0f ? 1 : yaw < 0.0f ? -1 : 0;
+	/* Only with a depth pose: the far brow's head-frame reference relies on the ICP (browFarHeadWeight). */
+	const bool depthPose = ctx.depth && t.poseValid;
+	t.mouth.farSide = !depthPose ? 0 : yaw > 0.0f ? 1 : yaw < 0.0f ? -1 : 0;
 }
 
 bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept

@@ -115,7 +115,7 @@ struct MeasurementDefinitions {
 struct MouthState {
 	std::array<float, 2> refinedWeight{}; /* how far corners 54 (L) and 48 (R) were moved to their image refinement */
 	float yawWeight = 0.0f;                /* 0 facing the camera .. 1 turned by 25 deg or more (lipFarWeight()) */
-	int farSide = 0;                       /* +1: the subject's left is farther from the camera, -1: the right */
+	int farSide = 0;                       /* +1: the subject's left is farther from the camera, -1: the right; 0: facing, or no depth pose */
 };
 
 /**
