@@ -466,6 +466,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--brow-anchor-search", options.browAnchorSearchIed,
 		       "brow anchors: half-length of the search around the projected brow position, inner eye distances");
 	app.add_flag("--brow-anchor-far-only", options.browAnchorFarOnly, "brow anchors: the far brow alone");
+	app.add_option("--max-nose-jump", options.maxNoseOffPlaneM,
+		       "with depth: a fit whose nose tip lies farther than this sideways from the person's mean holds the measurements, metres (0: never, before session 8)");
 	app.add_option("--icp-robust-scale", options.icp.robustScaleM,
 		       "ICP: residual scale of the pairs' robust weights, metres (0: equal weights, before session 8)");
 	app.add_flag("!--icp-huber", options.icp.robustTukey, "ICP: Huber's weights (the default: Tukey's biweight)");

@@ -67,6 +67,8 @@ struct Track {
 	 * (FacePipelineOptions::browAnchor). */
 	std::array<Eigen::Vector3f, BrowRefiner::kCount> browHeadM{};
 	int browHeadFrames = 0;
+	float noseMeanXM = 0.0f; /* the frontalised nose tip's mean x (FacePipelineOptions::maxNoseOffPlaneM) */
+	int noseFrames = 0;
 	Landmarks lm;
 	Measurements meas{};
 	bool measValid = false;
@@ -265,6 +267,7 @@ struct FacePipeline::Impl {
 			t.lipOffsetFrames = {0, 0};
 			t.lidOffsets = LidOffsets{};
 			t.browHeadFrames = 0;
+			t.noseFrames = 0;
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
 		}
@@ -697,6 +700,20 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 		if (options.liftOnModel) /* along the landmark's ray to the posed generic face */
 			cam *= (posed.rotation * face[size_t(i)] + posed.translationM).z() / cam.z();
 		t.lm.headM[size_t(i)] = head.rotation * cam + head.translationM;
+	}
+	/* dlib's fit of a turned face jumps to another state now and then, for a frame or a few: its nose tip
+	 * lands 8-12 mm sideways in the head frame (yaw_left.json: 69 of 936 frames beyond 6 mm of the mid-plane;
+	 * facing the camera at most 2.2 mm), and every measurement moves with it. Such a frame is held, as under
+	 * an occluder. Against the person's own mean, not the mid-plane: a nose that is not straight must not
+	 * hold a visitor's every frame. */
+	if (options.maxNoseOffPlaneM > 0.0f && t.anchorCount >= options.poseAnchorFrames) {
+		const float x = t.lm.headM[30].x();
+		if (t.noseFrames >= options.poseAnchorFrames && std::fabs(x - t.noseMeanXM) > options.maxNoseOffPlaneM) {
+			t.heldMeasurements = kAllMeasurements;
+		} else {
+			const float k = std::max(options.noseMeanRate, 1.0f / float(++t.noseFrames));
+			t.noseMeanXM += k * (x - t.noseMeanXM);
+		}
 	}
 	return true;
 }

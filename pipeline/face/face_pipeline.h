@@ -92,6 +92,11 @@ struct FacePipelineOptions {
 	int browAnchorPoints = 2;          /* from each brow's inner end: 21, 20 (right brow) and 22, 23 (left) */
 	float browAnchorSearchIed = 0.5f;  /* the search's half-length around the projected brow point */
 	bool browAnchorFarOnly = false;    /* the far brow alone (session 8's first version) */
+	/* With depth, a frame whose frontalised nose tip (p30) lies farther than this sideways from the person's
+	 * mean place (an EMA at noseMeanRate over the frames not held) holds every measurement: dlib's fit of a
+	 * turned face jumps to another state for a frame or a few (0: never; docs/ACCURACY.md, session 8). */
+	float maxNoseOffPlaneM = 0.006f;
+	float noseMeanRate = 0.02f;
 	LidRefinerOptions lids;
 	/* The outer mouth corners moved to where the image's lip colour ends, after each landmark fit
 	 * (docs/pipeline.md; lips.enabled = false: dlib's corners). */

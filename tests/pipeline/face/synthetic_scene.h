@@ -73,6 +73,7 @@ public:
 	std::string_view name() const override { return "truth"; }
 	float mouthOpenM = 0.0f;
 	Eigen::Vector2f biasPx{0.0f, 0.0f}; /* added to every fitted landmark: a fit that drifted off the face */
+	Eigen::Vector2f noseBiasPx{0.0f, 0.0f}; /* added to the nose's landmarks 27-35 only: a fit in another state */
 	pipeline::PixelRect lastFitBox{};   /* the box of the last fit() call */
 
 	int detectFaces(const pipeline::GrayView &, const pipeline::PixelRect &roi, float,
@@ -101,6 +102,8 @@ public:
 			points3d(s, points);
 			for (auto &q : *points)
 				q += biasPx;
+			for (int i = 27; i <= 35; ++i)
+				(*points)[size_t(i)] += noseBiasPx;
 			return true;
 		}
 		return false;

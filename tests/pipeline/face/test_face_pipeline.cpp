@@ -265,6 +265,45 @@ TEST(FacePipeline, AHandOverTheMouthHoldsTheWeights)
 	EXPECT_LT(during, 0.15f);
 }
 
+/* dlib's fit of a turned face jumps to another state for a few frames, its nose 8-12 mm sideways
+ * (FacePipelineOptions::maxNoseOffPlaneM): those frames hold the weights, as under an occluder. */
+TEST(FacePipeline, ANoseThatJumpsSidewaysHoldsTheWeights)
+{
+	for (const bool hold : {true, false}) {
+		SCOPED_TRACE(hold ? "default" : "maxNoseOffPlaneM 0 (before session 8)");
+		FacePipelineOptions options;
+		if (!hold)
+			options.maxNoseOffPlaneM = 0.0f;
+		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}}, options);
+		ASSERT_TRUE(s.pipeline_);
+		const size_t jaw = *blendshapeIndex("jawOpen");
+		for (int i = 0; i < 200; ++i) {
+			s.detector_->mouthOpenM = (i / 20) % 3 == 2 ? 0.03f : 0.0f;
+			s.step();
+		}
+		s.detector_->mouthOpenM = 0.03f;
+		for (int i = 0; i < 6; ++i)
+			s.step();
+		EXPECT_GT(s.step().people[0].weights[jaw], 0.7f);
+		/* 10 mm at 0.7 m; the mouth the fit reports meanwhile is closed. */
+		s.detector_->noseBiasPx = {ColorIntrinsics{}.fx * 0.010f / 0.7f, 0.0f};
+		s.detector_->mouthOpenM = 0.0f;
+		const FaceResult *r = nullptr;
+		for (int i = 0; i < 4; ++i)
+			r = &s.step();
+		ASSERT_EQ(r->personCount, 1);
+		if (hold)
+			EXPECT_GT(r->people[0].weights[jaw], 0.7f);
+		else
+			EXPECT_LT(r->people[0].weights[jaw], 0.15f);
+		/* Back in place, the fit drives the weights again. */
+		s.detector_->noseBiasPx = {0.0f, 0.0f};
+		for (int i = 0; i < 6; ++i)
+			r = &s.step();
+		EXPECT_LT(r->people[0].weights[jaw], 0.15f);
+	}
+}
+
 /* A head region on which no face is ever found (head_pose.json's shoulder, hand_occlusion.json's hand) is
  * not a person: not reported, not selectable; reportFacelessHeads restores the old way. */
 TEST(FacePipeline, AHeadWithoutAFaceIsNoPerson)
