@@ -216,13 +216,10 @@ TEST(FacePipeline, JawOpenFromLandmarks)
 
 namespace {
 
-/* A hand over the mouth: what the detector reports there must not drive the weights (they hold). */
-void occludeTheOpenMouth(bool hold, float *jawBefore, float *jawDuring)
+/* The person's jaw range learnt (it opens for 20 frames in every 60), then the jaw held open: \return its
+ * weight then. */
+float learnTheJawThenOpenIt(Scene &s)
 {
-	FacePipelineOptions options;
-	options.occludedLandmarks = hold ? 2 : 0;
-	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}}, options);
-	ASSERT_TRUE(s.pipeline_);
 	const size_t jaw = *blendshapeIndex("jawOpen");
 	for (int i = 0; i < 200; ++i) {
 		s.detector_->mouthOpenM = (i / 20) % 3 == 2 ? 0.03f : 0.0f;
@@ -231,7 +228,18 @@ void occludeTheOpenMouth(bool hold, float *jawBefore, float *jawDuring)
 	s.detector_->mouthOpenM = 0.03f;
 	for (int i = 0; i < 6; ++i)
 		s.step();
-	*jawBefore = s.step().people[0].weights[jaw];
+	return s.step().people[0].weights[jaw];
+}
+
+/* A hand over the mouth: what the detector reports there must not drive the weights (they hold). */
+void occludeTheOpenMouth(bool hold, float *jawBefore, float *jawDuring)
+{
+	FacePipelineOptions options;
+	options.occludedLandmarks = hold ? 2 : 0;
+	Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}}, options);
+	ASSERT_TRUE(s.pipeline_);
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	*jawBefore = learnTheJawThenOpenIt(s);
 	LandmarkPoints p;
 	s.detector_->points3d(s.heads_[0], &p);
 	PixelRect mouth{640, 480, 0, 0};
@@ -277,14 +285,7 @@ TEST(FacePipeline, ANoseThatJumpsSidewaysHoldsTheWeights)
 		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.7f})}}, options);
 		ASSERT_TRUE(s.pipeline_);
 		const size_t jaw = *blendshapeIndex("jawOpen");
-		for (int i = 0; i < 200; ++i) {
-			s.detector_->mouthOpenM = (i / 20) % 3 == 2 ? 0.03f : 0.0f;
-			s.step();
-		}
-		s.detector_->mouthOpenM = 0.03f;
-		for (int i = 0; i < 6; ++i)
-			s.step();
-		EXPECT_GT(s.step().people[0].weights[jaw], 0.7f);
+		EXPECT_GT(learnTheJawThenOpenIt(s), 0.7f);
 		/* 10 mm at 0.7 m; the mouth the fit reports meanwhile is closed. */
 		s.detector_->noseBiasPx = {ColorIntrinsics{}.fx * 0.010f / 0.7f, 0.0f};
 		s.detector_->mouthOpenM = 0.0f;
