@@ -104,6 +104,13 @@ bool searchFrame(const LandmarkPoints &p, float searchIed, float stripIed, float
 	return true;
 }
 
+/* The shared start of both refiners: enabled, an image, and a face that gives a search frame. */
+template <class Options>
+bool startSearch(const Options &o, const GrayView &img, const LandmarkPoints &p, SearchFrame *f)
+{
+	return o.enabled && img.data && searchFrame(p, o.searchIed, o.stripIed, o.edgeIed, o.minIedPx, f);
+}
+
 /* A profile centred on c stays inside the image. */
 bool inside(const GrayView &img, const Eigen::Vector2f &c, float reach)
 {
@@ -116,11 +123,9 @@ bool inside(const GrayView &img, const Eigen::Vector2f &c, float reach)
 int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 {
 	shiftsPx_.fill(0.0f);
-	if (!options_.enabled || !img.data)
-		return 0;
 	LandmarkPoints &p = *points;
 	SearchFrame f;
-	if (!searchFrame(p, options_.searchIed, options_.stripIed, options_.edgeIed, options_.minIedPx, &f))
+	if (!startSearch(options_, img, p, &f))
 		return 0;
 	const float ied = f.ied, step = f.step;
 	const Eigen::Vector2f up = f.up;
@@ -177,11 +182,9 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *offsets) noexcept
 {
 	shiftsPx_.fill(0.0f);
-	if (!options_.enabled || !img.data)
-		return 0;
 	LandmarkPoints &p = *points;
 	SearchFrame f;
-	if (!searchFrame(p, options_.searchIed, options_.stripIed, options_.edgeIed, options_.minIedPx, &f))
+	if (!startSearch(options_, img, p, &f))
 		return 0;
 	constexpr std::array<int, 4> kLid = {37, 38, 43, 44};
 	std::array<float, BrowRefiner::kSamples> profile{};

@@ -208,7 +208,6 @@ struct FacePipeline::Impl {
 	std::unique_ptr<LandmarkDetector> detector;
 	BrowRefiner browRefiner;
 	BrowRefiner anchoredBrowRefiner; /* options.brows with options.browAnchorSearchIed */
-	LandmarkPoints anchoredBrows{};
 	LidRefiner lidRefiner;
 	HeadSegmenter segmenter;
 	NearestReference genericHead;
@@ -574,18 +573,19 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 void FacePipeline::Impl::refineTurnedBrows(Track &t, const GrayView &img) noexcept
 {
 	const float yaw = headYawDeg(t), far = lipFarWeight(options.lips, yaw);
+	if (!(far > 0.0f)) {
+		browRefiner.refine(img, &t.points);
+		return;
+	}
 	const LandmarkPoints dlib = t.points;
 	browRefiner.refine(img, &t.points);
 	Eigen::Vector2f across = dlib[45] - dlib[36];
-	if (!(far > 0.0f) || !(across.norm() > 2.0f))
+	if (!(across.norm() > 2.0f))
 		return;
 	across.normalize();
-	/* The far brow: 17-21, the subject's right one, at negative yaw (the mouth corners' convention). */
-	const int first = yaw < 0.0f ? BrowRefiner::kFirst : BrowRefiner::kFirst + BrowRefiner::kCount / 2;
 	const ColorIntrinsics &K = options.intrinsics;
 	const FacePose posed = compose(t.rawPose, t.anchor);
-	LandmarkPoints &anchored = anchoredBrows;
-	anchored = dlib;
+	LandmarkPoints anchored = dlib;
 	for (int k = 0; k < BrowRefiner::kCount; ++k) {
 		const Eigen::Vector3f cam = posed.rotation * t.browHeadM[size_t(k)] + posed.translationM;
 		if (!(cam.z() > 0.1f))
@@ -596,7 +596,8 @@ void FacePipeline::Impl::refineTurnedBrows(Track &t, const GrayView &img) noexce
 	if (anchoredBrowRefiner.refine(img, &anchored) == 0)
 		return;
 	for (int i = BrowRefiner::kFirst; i <= BrowRefiner::kLast; ++i) {
-		const bool isFar = i >= first && i < first + BrowRefiner::kCount / 2;
+		/* 17-21, the subject's right brow, is the far one at negative yaw (the mouth corners' convention). */
+		const bool isFar = (i <= 21) == (yaw < 0.0f);
 		if (!isFar && options.browAnchorFarOnly)
 			continue;
 		const int fromInner = i <= 21 ? 21 - i : i - 22; /* 21 and 22 are the brows' inner ends */

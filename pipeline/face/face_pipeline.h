@@ -82,7 +82,7 @@ struct FacePipelineOptions {
 	 * the person's own brow positions (their head-frame mean over the first browAnchorFrames frames with
 	 * depth at nearly every landmark) projected with each frame's head pose, not on dlib's points; blended in
 	 * with the mouth corners' yaw ramp (LipRefinerOptions startDeg, fullDeg). dlib slides a turned face's
-	 * inner brow points along and across the brow (the far brow's p20, p21 by 5-8 mm under either smile at
+	 * inner brow points along and across the brow (the far brow's p20, p21 by 5-9 mm under either smile at
 	 * -25 deg yaw, the near brow's p22 3 mm outwards at the top of its own raise), where browRefiner's search
 	 * then reads another part of the brow, or none (browInnerUp_R r 0.31 at -25 deg). The points keep dlib's
 	 * place along the eye line: browDown's inward pull is read there, and all five anchored lost browDown.

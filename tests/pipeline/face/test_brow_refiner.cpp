@@ -82,9 +82,10 @@ GrayView view(const std::vector<uint8_t> &img)
 }
 
 /* The point on the edge itself (the default places it dlib's mean offset below, tested apart). */
-BrowRefinerOptions onEdge()
+template <class Options = BrowRefinerOptions>
+Options onEdge()
 {
-	BrowRefinerOptions o;
+	Options o;
 	o.edgeOffsetIed = 0.0f;
 	return o;
 }
@@ -325,14 +326,6 @@ LandmarkPoints eyeLandmarks()
 	return p;
 }
 
-/* The point on the edge itself (the default places it dlib's mean offset below, tested apart). */
-LidRefinerOptions lidsOnEdge()
-{
-	LidRefinerOptions o;
-	o.edgeOffsetIed = 0.0f;
-	return o;
-}
-
 } /* namespace */
 
 /* dlib shut both lids' points half-way; the right eye is open (its lid's edge 3.4 px higher), the left
@@ -341,7 +334,7 @@ TEST(LidRefiner, EachEyesLidGoesToItsOwnEdge)
 {
 	const auto img = eyeImage(94.6f, 8.0f, 100.6f, 2.0f);
 	LandmarkPoints p = eyeLandmarks();
-	LidRefiner refiner(lidsOnEdge());
+	LidRefiner refiner(onEdge<LidRefinerOptions>());
 	EXPECT_EQ(refiner.refine(view(img), &p), 4);
 	for (int i : {37, 38})
 		EXPECT_NEAR(p[size_t(i)].y(), 94.6f, 0.35f) << i;
@@ -355,7 +348,7 @@ TEST(LidRefiner, AnEyeWithoutAnEdgeKeepsItsPointsAndTheOffsetPlacesBelow)
 {
 	const auto img = eyeImage(-1.0f, 0.0f, 95.0f, 8.0f);
 	LandmarkPoints p = eyeLandmarks();
-	LidRefinerOptions o = lidsOnEdge();
+	LidRefinerOptions o = onEdge<LidRefinerOptions>();
 	o.edgeOffsetIed = 0.05f; /* 1.2 px at this face's 24 px */
 	LidRefiner refiner(o);
 	EXPECT_EQ(refiner.refine(view(img), &p), 2);
@@ -374,10 +367,10 @@ TEST(LidRefiner, TheUppermostEdgeIsTheLidsNotTheEyeWhitesBelowIt)
 		for (int u = 62; u < 88; ++u)
 			img[size_t(v) * kWidth + u] = uint8_t(kBrow - 40.0f);
 	LandmarkPoints p = eyeLandmarks();
-	LidRefiner uppermost(lidsOnEdge());
+	LidRefiner uppermost(onEdge<LidRefinerOptions>());
 	EXPECT_EQ(uppermost.refine(view(img), &p), 2);
 	EXPECT_NEAR(p[37].y(), 94.6f, 0.35f);
-	LidRefinerOptions strongest = lidsOnEdge();
+	LidRefinerOptions strongest = onEdge<LidRefinerOptions>();
 	strongest.topmostShare = 0.0f;
 	p = eyeLandmarks();
 	LidRefiner(strongest).refine(view(img), &p);
@@ -393,7 +386,7 @@ TEST(LidRefiner, DisabledChangesNothingAndAllocatesNothing)
 	LidRefiner off(disabled);
 	EXPECT_EQ(off.refine(view(img), &p), 0);
 	EXPECT_FLOAT_EQ(p[43].y(), 98.0f);
-	LidRefiner refiner(lidsOnEdge());
+	LidRefiner refiner(onEdge<LidRefinerOptions>());
 	facekiosk::test::AllocCounter counter;
 	const int moved = refiner.refine(view(img), &p);
 	EXPECT_EQ(counter.count(), 0u);
