@@ -407,6 +407,12 @@ int analyze(int argc, char **argv)
 		       "an occluded measurement keeps its value this many frames, then relaxes towards rest");
 	app.add_option("--occlusion-relax-frames", options.expression.occlusionRelaxFrames,
 		       "time constant of that relaxation in frames (0: hold as long as the occlusion lasts, before session 6)");
+	app.add_flag("!--no-crosstalk", options.expression.crosstalk,
+		     "the key shapes' cross-talk into the other measurements is not subtracted (before session 9)");
+	app.add_option("--crosstalk-min-span", options.expression.crosstalkMinSpanFraction,
+		       "the smallest learned span of a cross-talk-corrected measurement, as a share of the prior's");
+	app.add_option("--crosstalk-after-learning", options.expression.crosstalkAfterLearning,
+		       "scale the cross-talk correction by how far the person's own ranges count (true/false)");
 	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,
 		     "ablation: a noise dead zone wider than the span reads a value beyond the range as 0 (before session 4)");
 	app.add_option("--far-side-start-deg", options.expression.farSideStartDeg,

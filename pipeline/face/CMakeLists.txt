@@ -8,6 +8,7 @@ find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
 
 target_sources(facekiosk_pipeline PRIVATE
 	brow_refiner.cpp
+	crosstalk.cpp
 	dlib_landmark_detector.cpp
 	expression.cpp
 	face_pipeline.cpp

@@ -1,5 +1,7 @@
 #include "pipeline/face/expression.h"
 
+#include "pipeline/face/crosstalk.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -119,6 +121,7 @@ void ExpressionEstimator::configure(const ExpressionOptions &options)
 		if (l && r)
 			pairIndex_[size_t(pairCount_++)] = {int(*l), int(*r)};
 	}
+	crosstalkTargets_ = crosstalkTargets(crosstalkModel());
 	lateralIndex_ = {int(blendshapeIndex("mouthLeft").value_or(0)), int(blendshapeIndex("mouthRight").value_or(0))};
 	reset();
 }
@@ -142,6 +145,7 @@ void ExpressionEstimator::reset()
 	raw_.fill(0.0f);
 	frames_ = 0;
 	ownWeight_ = 0.0;
+	ownBlend_ = 0.0f;
 }
 
 void ExpressionEstimator::estimateRanges() noexcept
@@ -149,6 +153,7 @@ void ExpressionEstimator::estimateRanges() noexcept
 	const float a = std::clamp(float((ownWeight_ - options_.ownWeightStart) /
 					 std::max(1e-3f, options_.ownWeightFull - options_.ownWeightStart)),
 				   0.0f, 1.0f);
+	ownBlend_ = a;
 	for (int i = 0; i < kMeasurementCount; ++i) {
 		const MeasurementConfig &cfg = options_.measurements[size_t(i)];
 		const PriorRange &p = cfg.prior;
@@ -205,8 +210,12 @@ void ExpressionEstimator::estimateRanges() noexcept
 			rest = p.rest, low = p.lowSpan, high = p.highSpan;
 		}
 		/* Never trust a span narrower than part of the population's: it would amplify noise. */
-		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : options_.minSpanFraction;
-		const float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : options_.minSpanFraction;
+		/* A measurement cleaned of the key shapes' cross-talk rarely moves: its learned span is the jitter. */
+		const float minFraction = options_.crosstalk && (crosstalkTargets_ >> i & 1u) != 0
+						  ? std::max(options_.minSpanFraction, options_.crosstalkMinSpanFraction)
+						  : options_.minSpanFraction;
+		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : minFraction;
+		const float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : minFraction;
 		low = std::max(low, lowFraction * p.lowSpan);
 		high = std::max(high, highFraction * p.highSpan);
 		rest = lerp(p.rest, rest, a);
@@ -222,6 +231,61 @@ float ExpressionEstimator::farSideVisibility(float yawDeg) const noexcept
 	return 1.0f - std::clamp((std::fabs(yawDeg) - options_.farSideStartDeg) / span, 0.0f, 1.0f);
 }
 
+void ExpressionEstimator::normalise(int i, float raw, bool held) noexcept
+{
+	if (held) {
+		/* The last value seen, then towards rest (ExpressionOptions::occlusionRelaxFrames). */
+		if (++heldFrames_[size_t(i)] > options_.occlusionHoldFrames)
+			normalised_[size_t(i)] *= relaxPerFrame_;
+		return;
+	}
+	const bool returning = heldFrames_[size_t(i)] > 0; /* its value before the occlusion is stale */
+	heldFrames_[size_t(i)] = 0;
+	const Range &r = ranges_[size_t(i)];
+	/* Noise: frame-to-frame steps of a still face are landmark jitter; sigma = 0.886 E|step| for
+	 * Gaussian noise. Expressions move slowly against 30 fps, so they barely enter it. */
+	if (frames_ > 1) {
+		const float step = std::min(std::fabs(raw - last_[size_t(i)]),
+					   options_.noiseStepClamp * std::max(noise_[size_t(i)], 1e-4f));
+		noise_[size_t(i)] += options_.noiseRate * (0.886f * step - noise_[size_t(i)]);
+		const PriorRange &prior = options_.measurements[size_t(i)].prior;
+		noise_[size_t(i)] = std::max(noise_[size_t(i)], options_.noiseFloor * (prior.lowSpan + prior.highSpan));
+	} else {
+		noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
+		smoothed_[size_t(i)] = raw;
+		last_[size_t(i)] = beforeLast_[size_t(i)] = raw;
+		used_[size_t(i)] = raw;
+	}
+	/* The noise estimate above keeps the raw steps: a median-filtered one would narrow the dead zone. */
+	float value = options_.spikeMedian ? median3(beforeLast_[size_t(i)], last_[size_t(i)], raw) : raw;
+	beforeLast_[size_t(i)] = last_[size_t(i)];
+	last_[size_t(i)] = raw;
+	const uint32_t bit = 1u << i;
+	if (options_.spikeJumpSigmas > 0.0f && !returning && !(deferred_ & bit) &&
+	    std::fabs(value - used_[size_t(i)]) > options_.spikeJumpSigmas * noise_[size_t(i)]) {
+		value = used_[size_t(i)];
+		deferred_ |= bit;
+	} else {
+		deferred_ &= ~bit;
+	}
+	used_[size_t(i)] = value;
+	float &g = smoothed_[size_t(i)];
+	g += options_.measurementSmoothing * (value - g);
+	/* Within a few noise sigmas of rest reads as rest, then the span is what remains (eq. 8/9). */
+	const float dzUnits = options_.noiseDeadZoneSigmas * noise_[size_t(i)];
+	const float d = g - r.rest;
+	const float span = d >= 0 ? r.high - r.rest : r.rest - r.low;
+	float n = span > dzUnits ? std::max(0.0f, std::fabs(d) - dzUnits) / (span - dzUnits) : 0.0f;
+	/* Jitter during an expression inflates the noise estimate: a dead zone wider than the span read a
+	 * brow far beyond its range as 0 (browInnerUp_L on expressions.json at 23 s). */
+	if (options_.beyondRangeReadsFull && std::fabs(d) >= span)
+		n = 1.0f;
+	n = std::min(n, 1.0f);
+	const float dz = options_.deadZone;
+	const float mag = std::max(0.0f, (n - dz) / (1.0f - dz));
+	normalised_[size_t(i)] = std::copysign(mag, d);
+}
+
 void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask, float yawDeg) noexcept
 {
 	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
@@ -235,85 +299,58 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	const bool sampled = options_.estimator == RangeEstimator::Paper || options_.estimator == RangeEstimator::MedianTrimmed;
 	/* Weight 0 is a frame that must not teach the ranges (no depth under the landmarks), even without weighting. */
 	const bool teaches = sampleWeight > 0.0f;
-	for (int i = 0; i < kMeasurementCount; ++i) {
+	const int frame = frames_;
+	auto teach = [&](int i, float g) {
 		if (held(i) || !teaches || (unsampled >> i & 1u) != 0)
-			continue;
-		const float g = m[size_t(i)];
+			return;
 		if (sampled) {
 			sets_[size_t(i)].add(g, sampleWeight);
-			continue;
+			return;
 		}
 		float &mn = runMin_[size_t(i)], &mx = runMax_[size_t(i)], &med = runMedian_[size_t(i)];
-		if (frames_ == 0)
+		if (frame == 0)
 			mn = mx = med = g;
 		/* streaming median by a fixed-step sign update (O(1) memory, as a remedian) */
-		med += 0.002f * (g > med ? 1.0f : -1.0f) + 0.02f * (g - med) * (frames_ < 30);
+		med += 0.002f * (g > med ? 1.0f : -1.0f) + 0.02f * (g - med) * (frame < 30);
 		mn = std::min(mn, g);
 		mx = std::max(mx, g);
 		if (options_.estimator == RangeEstimator::MedianDecay) {
 			mn += (med - mn) * options_.decayPerUpdate;
 			mx += (med - mx) * options_.decayPerUpdate;
 		}
-	}
+	};
+	/* With the cross-talk model on, its targets wait until the key shapes are weighed (crosstalk.h). */
+	const uint32_t later = options_.crosstalk ? crosstalkTargets_ : 0u;
+	for (int i = 0; i < kMeasurementCount; ++i)
+		if ((later >> i & 1u) == 0)
+			teach(i, m[size_t(i)]);
 	if (teaches)
 		ownWeight_ += options_.samples.weighting ? std::clamp(sampleWeight, 0.0f, 1.0f) : 1.0f;
 	if (frames_ % std::max(1, options_.rangeUpdateInterval) == 0)
 		estimateRanges();
 	++frames_;
 
-	for (int i = 0; i < kMeasurementCount; ++i) {
-		if (held(i)) {
-			/* The last value seen, then towards rest (ExpressionOptions::occlusionRelaxFrames). */
-			if (++heldFrames_[size_t(i)] > options_.occlusionHoldFrames)
-				normalised_[size_t(i)] *= relaxPerFrame_;
-			continue;
+	for (int i = 0; i < kMeasurementCount; ++i)
+		if ((later >> i & 1u) == 0)
+			normalise(i, m[size_t(i)], held(i));
+	if (later != 0) {
+		/* Weights read on the prior ranges are a guess (a neutral face's blink 0.9 at 1 s): their
+		 * correction would be as well. */
+		const float trust = options_.crosstalkAfterLearning ? ownBlend_ : 1.0f;
+		std::array<float, kCrosstalkSourceCount> sources{};
+		for (int k = 0; k < kCrosstalkSourceCount; ++k) {
+			const CrosstalkSource &src = kCrosstalkSources[size_t(k)];
+			sources[size_t(k)] = trust * std::clamp(float(src.side) * normalised_[size_t(src.measurement)], 0.0f, 1.0f);
 		}
-		const bool returning = heldFrames_[size_t(i)] > 0; /* its value before the occlusion is stale */
-		heldFrames_[size_t(i)] = 0;
-		const Range &r = ranges_[size_t(i)];
-		const float raw = m[size_t(i)];
-		/* Noise: frame-to-frame steps of a still face are landmark jitter; sigma = 0.886 E|step| for
-		 * Gaussian noise. Expressions move slowly against 30 fps, so they barely enter it. */
-		if (frames_ > 1) {
-			const float step = std::min(std::fabs(raw - last_[size_t(i)]),
-						   options_.noiseStepClamp * std::max(noise_[size_t(i)], 1e-4f));
-			noise_[size_t(i)] += options_.noiseRate * (0.886f * step - noise_[size_t(i)]);
-			const PriorRange &prior = options_.measurements[size_t(i)].prior;
-			noise_[size_t(i)] = std::max(noise_[size_t(i)], options_.noiseFloor * (prior.lowSpan + prior.highSpan));
-		} else {
-			noise_[size_t(i)] = options_.noiseInitial * (r.high - r.low);
-			smoothed_[size_t(i)] = raw;
-			last_[size_t(i)] = beforeLast_[size_t(i)] = raw;
-			used_[size_t(i)] = raw;
+		Measurements corrected = m;
+		correctCrosstalk(&corrected, later, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
+				 options_.farSideFullDeg);
+		for (int i = 0; i < kMeasurementCount; ++i) {
+			if ((later >> i & 1u) == 0)
+				continue;
+			teach(i, corrected[size_t(i)]);
+			normalise(i, corrected[size_t(i)], held(i));
 		}
-		/* The noise estimate above keeps the raw steps: a median-filtered one would narrow the dead zone. */
-		float value = options_.spikeMedian ? median3(beforeLast_[size_t(i)], last_[size_t(i)], raw) : raw;
-		beforeLast_[size_t(i)] = last_[size_t(i)];
-		last_[size_t(i)] = raw;
-		const uint32_t bit = 1u << i;
-		if (options_.spikeJumpSigmas > 0.0f && !returning && !(deferred_ & bit) &&
-		    std::fabs(value - used_[size_t(i)]) > options_.spikeJumpSigmas * noise_[size_t(i)]) {
-			value = used_[size_t(i)];
-			deferred_ |= bit;
-		} else {
-			deferred_ &= ~bit;
-		}
-		used_[size_t(i)] = value;
-		float &g = smoothed_[size_t(i)];
-		g += options_.measurementSmoothing * (value - g);
-		/* Within a few noise sigmas of rest reads as rest, then the span is what remains (eq. 8/9). */
-		const float dzUnits = options_.noiseDeadZoneSigmas * noise_[size_t(i)];
-		const float d = g - r.rest;
-		const float span = d >= 0 ? r.high - r.rest : r.rest - r.low;
-		float n = span > dzUnits ? std::max(0.0f, std::fabs(d) - dzUnits) / (span - dzUnits) : 0.0f;
-		/* Jitter during an expression inflates the noise estimate: a dead zone wider than the span read a
-		 * brow far beyond its range as 0 (browInnerUp_L on expressions.json at 23 s). */
-		if (options_.beyondRangeReadsFull && std::fabs(d) >= span)
-			n = 1.0f;
-		n = std::min(n, 1.0f);
-		const float dz = options_.deadZone;
-		const float mag = std::max(0.0f, (n - dz) / (1.0f - dz));
-		normalised_[size_t(i)] = std::copysign(mag, d);
 	}
 	raw_.fill(0.0f);
 	for (size_t k = 0; k < kDrives.size(); ++k) {

@@ -96,6 +96,12 @@ struct ExpressionOptions {
 	 * occlusionRelaxFrames 0: hold for as long as the occlusion lasts (the way before session 6). */
 	int occlusionHoldFrames = 15;     /* 0.5 s at 30 fps */
 	float occlusionRelaxFrames = 6.0f; /* time constant, 0.2 s at 30 fps */
+	/* Subtract the key shapes' predicted movement from the other measurements (crosstalk.h; session 9: a
+	 * blink read noseSneer 1.0, a smile mouthUpperUp 1.0). The turned rows blend in over the far-side
+	 * ramp (farSideStartDeg .. farSideFullDeg). false: the weights before session 9. */
+	bool crosstalk = true;
+	float crosstalkMinSpanFraction = 1.0f; /* minSpanFraction for the measurements it corrects */
+	bool crosstalkAfterLearning = true;    /* correct in proportion to how far the person's own ranges count */
 
 	/** \brief The population prior for these measurement definitions (ICT-FaceKit's generic face). */
 	static std::array<MeasurementConfig, kMeasurementCount> defaultMeasurementConfigs(
@@ -137,6 +143,8 @@ public:
 
 private:
 	void estimateRanges() noexcept;
+	/* Measurement i's raw value (or its hold) into normalised_[i]: noise, dead zone, eq. 8/9. */
+	void normalise(int i, float raw, bool held) noexcept;
 
 	ExpressionOptions options_;
 	std::array<SampleSet, kMeasurementCount> sets_;
@@ -158,8 +166,10 @@ private:
 	std::array<std::array<int, 2>, 32> pairIndex_{};
 	int pairCount_ = 0;
 	std::array<int, 2> lateralIndex_{};
+	uint32_t crosstalkTargets_ = 0; /* the measurements the cross-talk model corrects */
 	int frames_ = 0;
 	double ownWeight_ = 0.0;
+	float ownBlend_ = 0.0f; /* 0: the prior's ranges, 1: the person's own (ownWeightStart .. ownWeightFull) */
 };
 
 } /* namespace facekiosk::pipeline */

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pipeline/face/crosstalk.h"
 #include "pipeline/face/expression.h"
 #include "pipeline/face/generic_face.h"
 #include "pipeline/face/head_segmenter.h"
@@ -480,6 +481,52 @@ TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
 			EXPECT_LT(wide, 0.05f);
 		else
 			EXPECT_GT(wide, 0.1f);
+	}
+}
+
+/* dlib drags the inner eye corner down when the eye closes: the nostril-to-corner measurement fell with
+ * every blink and read noseSneer_L 1.0 (expressions.json, docs/ACCURACY.md "Cross-talk (session 9)"). Here
+ * a blink moves the nostril measurement as the fitted model says; a real sneer during a blink must still
+ * read. */
+TEST(Expression, ABlinkIsNotASneerButASneerDuringABlinkIs)
+{
+	const size_t lid = size_t(Measurement::EyelidL), nostril = size_t(Measurement::NostrilL);
+	const float drag = crosstalkModel().facing[nostril][1]; /* per unit of eyeBlink_L */
+	ASSERT_LT(drag, -0.03f) << "the model no longer says a blink moves the nostril measurement";
+	const PriorRange lidPrior = ExpressionOptions{}.measurements[lid].prior;
+	const PriorRange sneerPrior = ExpressionOptions{}.measurements[nostril].prior;
+	for (const bool crosstalk : {true, false}) {
+		SCOPED_TRACE(crosstalk ? "cross-talk corrected" : "not corrected");
+		ExpressionOptions o;
+		o.crosstalk = crosstalk;
+		ExpressionEstimator e;
+		e.configure(o);
+		Measurements rest{};
+		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+		auto frame = [&](float blink, float sneer) {
+			Measurements f = rest;
+			f[lid] -= blink * lidPrior.lowSpan;
+			f[nostril] += blink * drag - sneer * sneerPrior.lowSpan;
+			return f;
+		};
+		for (int i = 0; i < 400; ++i) /* 13 s, a blink every second */
+			e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f);
+		const auto &w = e.weights();
+		const size_t blinkL = *blendshapeIndex("eyeBlink_L"), sneerL = *blendshapeIndex("noseSneer_L");
+		for (int i = 0; i < 6; ++i)
+			e.update(frame(1.0f, 0.0f), 0.9f);
+		EXPECT_GT(w[blinkL], 0.8f);
+		if (crosstalk)
+			EXPECT_LT(w[sneerL], 0.1f);
+		else
+			EXPECT_GT(w[sneerL], 0.5f);
+		for (int i = 0; i < 6; ++i)
+			e.update(frame(1.0f, 1.0f), 0.9f);
+		EXPECT_GT(w[sneerL], 0.8f) << "a sneer with the eye closed";
+		for (int i = 0; i < 10; ++i)
+			e.update(frame(0.0f, 0.0f), 0.9f);
+		EXPECT_LT(w[sneerL], 0.1f);
+		EXPECT_LT(w[blinkL], 0.1f);
 	}
 }
 

@@ -1,0 +1,51 @@
+#include "pipeline/face/crosstalk.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace facekiosk::pipeline {
+
+namespace {
+
+/*
+ * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b}.json
+ * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Cross-talk (session 9)"). Rows: measurements in
+ * enum order; columns: kCrosstalkSources. Only the rows of the measurements that no source drives are
+ * non-zero. Units: inner eye distances per unit weight.
+ */
+#include "pipeline/face/crosstalk_model.inc"
+
+} /* namespace */
+
+const CrosstalkModel &crosstalkModel() noexcept { return kModel; }
+
+uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept
+{
+	uint32_t mask = 0;
+	for (int i = 0; i < kMeasurementCount; ++i)
+		for (const CrosstalkRows *rows : {&model.facing, &model.leftFar, &model.rightFar})
+			for (float c : (*rows)[size_t(i)])
+				if (c != 0.0f)
+					mask |= 1u << i;
+	return mask & ~kCrosstalkSourceMask;
+}
+
+void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
+		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept
+{
+	const float turned = std::clamp((std::fabs(yawDeg) - startDeg) / std::max(1e-3f, fullDeg - startDeg), 0.0f, 1.0f);
+	const CrosstalkRows &side = yawDeg > 0.0f ? model.leftFar : model.rightFar;
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		if ((mask >> i & 1u) == 0)
+			continue;
+		float predicted = 0.0f;
+		for (int k = 0; k < kCrosstalkSourceCount; ++k) {
+			const float c = model.facing[size_t(i)][size_t(k)] +
+					turned * (side[size_t(i)][size_t(k)] - model.facing[size_t(i)][size_t(k)]);
+			predicted += c * sourceWeights[size_t(k)];
+		}
+		(*m)[size_t(i)] -= predicted;
+	}
+}
+
+} /* namespace facekiosk::pipeline */

@@ -1,0 +1,69 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "pipeline/face/measurements.h"
+
+namespace facekiosk::pipeline {
+
+/**
+ * \brief The key shapes' cross-talk into the other measurements (session 9, docs/pipeline.md "Cross-talk").
+ *
+ * dlib fits one shape model to the whole face, and some expressions move several measurements: a blink
+ * drags the inner eye corner down, so the nostril-to-corner measurement read noseSneer 1.0 on every blink;
+ * a smile lifts the upper lip (mouthUpperUp 1.0), an open jaw narrows the mouth (mouthPucker 0.67). The
+ * population model below says how far each key shape at weight 1 moves each other measurement (in inner
+ * eye distances), fitted offline on calibration renders of held-out identities
+ * (tests/pipeline/face/fit_crosstalk.py). The expression estimator weighs the key shapes first and
+ * subtracts their predicted movement from the other measurements before those teach their ranges or read
+ * as weights, so a real sneer during a blink still reads.
+ */
+
+/** \brief The key shapes that explain the others, in this order: the measurement and the side that drives each. */
+inline constexpr int kCrosstalkSourceCount = 9;
+struct CrosstalkSource {
+	Measurement measurement;
+	int side; /* as ShapeDrive::side */
+};
+inline constexpr std::array<CrosstalkSource, kCrosstalkSourceCount> kCrosstalkSources = {{
+	{Measurement::MouthOpen, +1},  /* jawOpen */
+	{Measurement::EyelidL, -1},    /* eyeBlink_L */
+	{Measurement::EyelidR, -1},    /* eyeBlink_R */
+	{Measurement::CornerL, -1},    /* mouthSmile_L */
+	{Measurement::CornerR, -1},    /* mouthSmile_R */
+	{Measurement::BrowInnerL, +1}, /* browInnerUp_L */
+	{Measurement::BrowInnerR, +1}, /* browInnerUp_R */
+	{Measurement::BrowEyeL, -1},   /* browDown_L */
+	{Measurement::BrowEyeR, -1},   /* browDown_R */
+}};
+
+/** \brief The measurements the sources drive: never corrected, weighed first. */
+inline constexpr uint32_t kCrosstalkSourceMask =
+	1u << int(Measurement::MouthOpen) | 1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR) |
+	1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) | 1u << int(Measurement::BrowInnerL) |
+	1u << int(Measurement::BrowInnerR) | 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
+
+using CrosstalkRows = std::array<std::array<float, kCrosstalkSourceCount>, kMeasurementCount>;
+
+/** \brief A measurement's movement per unit of each source, facing the camera and turned by 25 deg either way. */
+struct CrosstalkModel {
+	CrosstalkRows facing{};
+	CrosstalkRows leftFar{};  /* yaw +25 deg: the subject's left side turned away */
+	CrosstalkRows rightFar{}; /* yaw -25 deg */
+};
+
+/** \brief The fitted population model. */
+const CrosstalkModel &crosstalkModel() noexcept;
+
+/** \brief Which measurements the model corrects (a non-zero row). */
+uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept;
+
+/**
+ * \brief Subtract the sources' predicted movement from each measurement in `mask`: `sourceWeights` in [0, 1]
+ * in kCrosstalkSources order; the turned rows blend in from |yaw| = startDeg to fullDeg.
+ */
+void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
+		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
+
+} /* namespace facekiosk::pipeline */
