@@ -411,6 +411,8 @@ int analyze(int argc, char **argv)
 		     "the key shapes' cross-talk into the other measurements is not subtracted (before session 9)");
 	app.add_option("--crosstalk-min-span", options.expression.crosstalkMinSpanFraction,
 		       "the smallest learned span of a cross-talk-corrected measurement, as a share of the prior's");
+	app.add_option("--frown-span-share", options.expression.frownSpanShare,
+		       "the corners' frown side's smallest span as a share of --crosstalk-min-span (0: --min-span-fraction)");
 	app.add_option("--crosstalk-after-learning", options.expression.crosstalkAfterLearning,
 		       "scale the cross-talk correction by how far the person's own ranges count (true/false)");
 	app.add_flag("!--beyond-range-in-dead-zone", options.expression.beyondRangeReadsFull,

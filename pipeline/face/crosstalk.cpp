@@ -10,8 +10,8 @@ namespace {
 /*
  * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b}.json
  * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Cross-talk (session 9)"). Rows: measurements in
- * enum order; columns: kCrosstalkSources. Only the rows of the measurements that no source drives are
- * non-zero. Units: inner eye distances per unit weight.
+ * enum order; columns: kCrosstalkSources. The rows of the measurements that no source drives are non-zero,
+ * and the mouth corners' (for the frown) in the jaw's and the other corner's smile's columns. Units: inner eye distances per unit weight.
  */
 #include "pipeline/face/crosstalk_model.inc"
 
@@ -30,22 +30,24 @@ uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept
 	return mask & ~kCrosstalkSourceMask;
 }
 
+float crosstalkPrediction(int i, const std::array<float, kCrosstalkSourceCount> &sourceWeights, float yawDeg,
+			  const CrosstalkModel &model, float startDeg, float fullDeg) noexcept
+{
+	const float turned = std::clamp((std::fabs(yawDeg) - startDeg) / std::max(1e-3f, fullDeg - startDeg), 0.0f, 1.0f);
+	const auto &facing = model.facing[size_t(i)];
+	const auto &side = (yawDeg > 0.0f ? model.leftFar : model.rightFar)[size_t(i)];
+	float predicted = 0.0f;
+	for (int k = 0; k < kCrosstalkSourceCount; ++k)
+		predicted += (facing[size_t(k)] + turned * (side[size_t(k)] - facing[size_t(k)])) * sourceWeights[size_t(k)];
+	return predicted;
+}
+
 void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
 		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept
 {
-	const float turned = std::clamp((std::fabs(yawDeg) - startDeg) / std::max(1e-3f, fullDeg - startDeg), 0.0f, 1.0f);
-	const CrosstalkRows &side = yawDeg > 0.0f ? model.leftFar : model.rightFar;
-	for (int i = 0; i < kMeasurementCount; ++i) {
-		if ((mask >> i & 1u) == 0)
-			continue;
-		float predicted = 0.0f;
-		for (int k = 0; k < kCrosstalkSourceCount; ++k) {
-			const float c = model.facing[size_t(i)][size_t(k)] +
-					turned * (side[size_t(i)][size_t(k)] - model.facing[size_t(i)][size_t(k)]);
-			predicted += c * sourceWeights[size_t(k)];
-		}
-		(*m)[size_t(i)] -= predicted;
-	}
+	for (int i = 0; i < kMeasurementCount; ++i)
+		if ((mask >> i & 1u) != 0)
+			(*m)[size_t(i)] -= crosstalkPrediction(i, sourceWeights, yawDeg, model, startDeg, fullDeg);
 }
 
 } /* namespace facekiosk::pipeline */

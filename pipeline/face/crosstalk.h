@@ -38,11 +38,18 @@ inline constexpr std::array<CrosstalkSource, kCrosstalkSourceCount> kCrosstalkSo
 	{Measurement::BrowEyeR, -1},   /* browDown_R */
 }};
 
-/** \brief The measurements the sources drive: never corrected, weighed first. */
+/**
+ * \brief The measurements the sources drive: never corrected, weighed first. The mouth corners' rows are
+ * used for the frown alone, the corner's other side: an open jaw at 25 deg read mouthFrown 1.0, the other
+ * corner's smile 0.54. Only those two columns are non-zero: a real frown comes with browDown, and
+ * d3.mp4's fell 0.95 -> 0.8 with the brow's small column in.
+ */
 inline constexpr uint32_t kCrosstalkSourceMask =
 	1u << int(Measurement::MouthOpen) | 1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR) |
 	1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) | 1u << int(Measurement::BrowInnerL) |
 	1u << int(Measurement::BrowInnerR) | 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
+
+inline constexpr uint32_t kCrosstalkCornerMask = 1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR);
 
 using CrosstalkRows = std::array<std::array<float, kCrosstalkSourceCount>, kMeasurementCount>;
 
@@ -56,13 +63,17 @@ struct CrosstalkModel {
 /** \brief The fitted population model. */
 const CrosstalkModel &crosstalkModel() noexcept;
 
-/** \brief Which measurements the model corrects (a non-zero row). */
+/** \brief Which measurements the model corrects (a non-zero row; not the sources). */
 uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept;
 
 /**
  * \brief Subtract the sources' predicted movement from each measurement in `mask`: `sourceWeights` in [0, 1]
  * in kCrosstalkSources order; the turned rows blend in from |yaw| = startDeg to fullDeg.
  */
+/** \brief The sources' predicted movement of measurement `i` (the same blend). */
+float crosstalkPrediction(int i, const std::array<float, kCrosstalkSourceCount> &sourceWeights, float yawDeg,
+			  const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
+
 void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
 		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
 

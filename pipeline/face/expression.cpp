@@ -215,7 +215,10 @@ void ExpressionEstimator::estimateRanges() noexcept
 						  ? std::max(options_.minSpanFraction, options_.crosstalkMinSpanFraction)
 						  : options_.minSpanFraction;
 		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : minFraction;
-		const float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : minFraction;
+		float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : minFraction;
+		/* The corners' frown side, which the cross-talk correction also cleans, as rarely exercised. */
+		if (options_.crosstalk && (kCrosstalkCornerMask >> i & 1u) != 0)
+			highFraction = std::max(highFraction, options_.crosstalkMinSpanFraction * options_.frownSpanShare);
 		low = std::max(low, lowFraction * p.lowSpan);
 		high = std::max(high, highFraction * p.highSpan);
 		rest = lerp(p.rest, rest, a);
@@ -333,15 +336,17 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	for (int i = 0; i < kMeasurementCount; ++i)
 		if ((later >> i & 1u) == 0)
 			normalise(i, m[size_t(i)], held(i));
-	if (later != 0) {
-		/* Weights read on the prior ranges are a guess (a neutral face's blink 0.9 at 1 s): their
-		 * correction would be as well. */
+	/* Weights read on the prior ranges are a guess (a neutral face's blink 0.9 at 1 s): their correction
+	 * would be as well. */
+	std::array<float, kCrosstalkSourceCount> sources{};
+	if (options_.crosstalk) {
 		const float trust = options_.crosstalkAfterLearning ? ownBlend_ : 1.0f;
-		std::array<float, kCrosstalkSourceCount> sources{};
 		for (int k = 0; k < kCrosstalkSourceCount; ++k) {
 			const CrosstalkSource &src = kCrosstalkSources[size_t(k)];
 			sources[size_t(k)] = trust * std::clamp(float(src.side) * normalised_[size_t(src.measurement)], 0.0f, 1.0f);
 		}
+	}
+	if (later != 0) {
 		Measurements corrected = m;
 		correctCrosstalk(&corrected, later, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
 				 options_.farSideFullDeg);
@@ -355,8 +360,18 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	raw_.fill(0.0f);
 	for (size_t k = 0; k < kDrives.size(); ++k) {
 		const ShapeDrive &d = kDrives[k];
-		const float v = std::clamp(d.gain * float(d.side) * normalised_[size_t(d.measurement)], 0.0f, 1.0f);
-		raw_[size_t(driveIndex_[k])] = std::max(raw_[size_t(driveIndex_[k])], v);
+		float v = d.gain * float(d.side) * normalised_[size_t(d.measurement)];
+		/* A corner is a source (the smile) and also drives the frown, its other side: that side alone
+		 * loses the other sources' predicted movement (crosstalk.h). */
+		if (options_.crosstalk && d.side > 0 && (kCrosstalkCornerMask >> int(d.measurement) & 1u) != 0 && !held(int(d.measurement))) {
+			const Range &r = ranges_[size_t(d.measurement)];
+			const float predicted = crosstalkPrediction(int(d.measurement), sources, yawDeg, crosstalkModel(),
+								    options_.farSideStartDeg, options_.farSideFullDeg);
+			/* Only a predicted frown is taken away: the model's small movements towards the smile side
+			 * would otherwise read as a frown wherever the dead zone had kept the corner at rest. */
+			v -= d.gain * std::max(0.0f, predicted) / std::max(1e-4f, r.high - r.rest);
+		}
+		raw_[size_t(driveIndex_[k])] = std::max(raw_[size_t(driveIndex_[k])], std::clamp(v, 0.0f, 1.0f));
 	}
 	if (options_.farSideBlend && visibility < 1.0f) {
 		for (int p = 0; p < pairCount_; ++p) {

@@ -101,6 +101,7 @@ struct ExpressionOptions {
 	 * ramp (farSideStartDeg .. farSideFullDeg). false: the weights before session 9. */
 	bool crosstalk = true;
 	float crosstalkMinSpanFraction = 1.0f; /* minSpanFraction for the measurements it corrects */
+	float frownSpanShare = 0.0f;           /* the corners' frown side's share of that (0: minSpanFraction) */
 	bool crosstalkAfterLearning = true;    /* correct in proportion to how far the person's own ranges count */
 
 	/** \brief The population prior for these measurement definitions (ICT-FaceKit's generic face). */

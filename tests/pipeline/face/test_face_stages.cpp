@@ -484,6 +484,19 @@ TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
 	}
 }
 
+/* An estimator with or without the cross-talk correction, and the generic face's neutral measurements. */
+struct CrosstalkCase {
+	explicit CrosstalkCase(bool crosstalk)
+	{
+		ExpressionOptions o;
+		o.crosstalk = crosstalk;
+		e.configure(o);
+		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+	}
+	ExpressionEstimator e;
+	Measurements rest{};
+};
+
 /* dlib drags the inner eye corner down when the eye closes: the nostril-to-corner measurement fell with
  * every blink and read noseSneer_L 1.0 (expressions.json, docs/ACCURACY.md "Cross-talk (session 9)"). Here
  * a blink moves the nostril measurement as the fitted model says; a real sneer during a blink must still
@@ -497,12 +510,8 @@ TEST(Expression, ABlinkIsNotASneerButASneerDuringABlinkIs)
 	const PriorRange sneerPrior = ExpressionOptions{}.measurements[nostril].prior;
 	for (const bool crosstalk : {true, false}) {
 		SCOPED_TRACE(crosstalk ? "cross-talk corrected" : "not corrected");
-		ExpressionOptions o;
-		o.crosstalk = crosstalk;
-		ExpressionEstimator e;
-		e.configure(o);
-		Measurements rest{};
-		ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+		CrosstalkCase c(crosstalk);
+		auto &[e, rest] = c;
 		auto frame = [&](float blink, float sneer) {
 			Measurements f = rest;
 			f[lid] -= blink * lidPrior.lowSpan;
@@ -527,6 +536,45 @@ TEST(Expression, ABlinkIsNotASneerButASneerDuringABlinkIs)
 			e.update(frame(0.0f, 0.0f), 0.9f);
 		EXPECT_LT(w[sneerL], 0.1f);
 		EXPECT_LT(w[blinkL], 0.1f);
+	}
+}
+
+/* A corner is the smile's measurement and the frown's: at 25 deg of yaw an open jaw moved the far corner
+ * down and read mouthFrown_L 1.0 (yaw_left.json). The frown side alone loses the jaw's predicted movement. */
+TEST(Expression, AnOpenJawAtYawIsNotAFrownButAFrownIs)
+{
+	const size_t corner = size_t(Measurement::CornerL), mouth = size_t(Measurement::MouthOpen);
+	const float drop = crosstalkModel().leftFar[corner][0]; /* per unit of jawOpen at +25 deg */
+	ASSERT_GT(drop, 0.05f) << "the model no longer says an open jaw moves the far corner";
+	const ExpressionOptions defaults;
+	const PriorRange jawPrior = defaults.measurements[mouth].prior, cornerPrior = defaults.measurements[corner].prior;
+	for (const bool crosstalk : {true, false}) {
+		SCOPED_TRACE(crosstalk ? "cross-talk corrected" : "not corrected");
+		CrosstalkCase c(crosstalk);
+		auto &[e, rest] = c;
+		auto frame = [&](float jaw, float frown) {
+			Measurements f = rest;
+			f[mouth] += jaw * jawPrior.highSpan;
+			f[corner] += jaw * drop + frown * cornerPrior.highSpan;
+			return f;
+		};
+		constexpr float kYawDeg = 25.0f;
+		for (int i = 0; i < 400; ++i) /* 13 s turned, the jaw open a fifth of the time */
+			e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, kYawDeg);
+		const auto &w = e.weights();
+		const size_t jawOpen = *blendshapeIndex("jawOpen"), frownL = *blendshapeIndex("mouthFrown_L");
+		for (int i = 0; i < 6; ++i)
+			e.update(frame(1.0f, 0.0f), 0.9f, 0u, kYawDeg);
+		EXPECT_GT(w[jawOpen], 0.8f);
+		if (crosstalk)
+			EXPECT_LT(w[frownL], 0.15f);
+		else
+			EXPECT_GT(w[frownL], 0.5f);
+		for (int i = 0; i < 10; ++i)
+			e.update(frame(0.0f, 1.0f), 0.9f, 0u, kYawDeg);
+		/* 0.74 either way: the corner teaches its range uncorrected (it is the smile's source), so the
+		 * frown side's span includes the jaw's drop. */
+		EXPECT_GT(w[frownL], 0.6f) << "a frown with the jaw closed";
 	}
 }
 
