@@ -11,7 +11,7 @@ namespace {
  * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b}.json
  * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Cross-talk (session 9)"). Rows: measurements in
  * enum order; columns: kCrosstalkSources. The rows of the measurements that no source drives are non-zero,
- * and the mouth corners' (for the frown) in the jaw's and the other corner's smile's columns. Units: inner eye distances per unit weight.
+ * and the mouth corners' and eyelids' (for the frown and eyeWide) in a few columns. Units: inner eye distances per unit weight.
  */
 #include "pipeline/face/crosstalk_model.inc"
 

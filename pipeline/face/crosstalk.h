@@ -39,17 +39,20 @@ inline constexpr std::array<CrosstalkSource, kCrosstalkSourceCount> kCrosstalkSo
 }};
 
 /**
- * \brief The measurements the sources drive: never corrected, weighed first. The mouth corners' rows are
- * used for the frown alone, the corner's other side: an open jaw at 25 deg read mouthFrown 1.0, the other
- * corner's smile 0.54. Only those two columns are non-zero: a real frown comes with browDown, and
- * d3.mp4's fell 0.95 -> 0.8 with the brow's small column in.
+ * \brief The measurements the sources drive: never corrected, weighed first. The mouth corners' and the
+ * eyelids' rows are used for their other side alone (kCrosstalkOtherSideMask): an open jaw at 25 deg read
+ * mouthFrown 1.0, the other corner's smile 0.54, and an open jaw at 0.5-1.5 m eyeWide 0.50. A corner's
+ * row has the jaw's and the other smile's columns only (a real frown comes with browDown, and d3.mp4's
+ * fell 0.95 -> 0.8 with the brow's small column in), an eyelid's the jaw's only.
  */
 inline constexpr uint32_t kCrosstalkSourceMask =
 	1u << int(Measurement::MouthOpen) | 1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR) |
 	1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) | 1u << int(Measurement::BrowInnerL) |
 	1u << int(Measurement::BrowInnerR) | 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
 
-inline constexpr uint32_t kCrosstalkCornerMask = 1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR);
+/** \brief The sources whose other side (side +1: mouthFrown, eyeWide) loses its predicted movement. */
+inline constexpr uint32_t kCrosstalkOtherSideMask = 1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) |
+						    1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR);
 
 using CrosstalkRows = std::array<std::array<float, kCrosstalkSourceCount>, kMeasurementCount>;
 

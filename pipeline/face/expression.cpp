@@ -217,7 +217,7 @@ void ExpressionEstimator::estimateRanges() noexcept
 		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : minFraction;
 		float highFraction = cfg.kind == RangeKind::UniDown ? options_.restSideMinSpanFraction : minFraction;
 		/* The corners' frown side, which the cross-talk correction also cleans, as rarely exercised. */
-		if (options_.crosstalk && (kCrosstalkCornerMask >> i & 1u) != 0)
+		if (options_.crosstalk && (kCrosstalkOtherSideMask >> i & 1u) != 0 && cfg.kind == RangeKind::Bi)
 			highFraction = std::max(highFraction, options_.crosstalkMinSpanFraction * options_.frownSpanShare);
 		low = std::max(low, lowFraction * p.lowSpan);
 		high = std::max(high, highFraction * p.highSpan);
@@ -361,9 +361,10 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	for (size_t k = 0; k < kDrives.size(); ++k) {
 		const ShapeDrive &d = kDrives[k];
 		float v = d.gain * float(d.side) * normalised_[size_t(d.measurement)];
-		/* A corner is a source (the smile) and also drives the frown, its other side: that side alone
-		 * loses the other sources' predicted movement (crosstalk.h). */
-		if (options_.crosstalk && d.side > 0 && (kCrosstalkCornerMask >> int(d.measurement) & 1u) != 0 && !held(int(d.measurement))) {
+		/* A corner is a source (the smile) and also drives the frown, its other side; an eyelid the blink
+		 * and eyeWide: that side alone loses the other sources' predicted movement (crosstalk.h). */
+		if (options_.crosstalk && d.side > 0 && (kCrosstalkOtherSideMask >> int(d.measurement) & 1u) != 0 &&
+		    !held(int(d.measurement))) {
 			const Range &r = ranges_[size_t(d.measurement)];
 			const float predicted = crosstalkPrediction(int(d.measurement), sources, yawDeg, crosstalkModel(),
 								    options_.farSideStartDeg, options_.farSideFullDeg);

@@ -7,14 +7,14 @@ usage: fit_crosstalk.py --out pipeline/face/crosstalk_model.inc  TRUTH MEAS WEIG
 Each triple is one calibration render (tests/scenarios/calibration/cal_crosstalk_*.json): its truth.csv,
 `facekiosk analyze --measurements` (the raw measurements after the pose-bias correction, which is what the
 expression estimator sees) and the analysed weights CSV (for the estimated yaw). For each measurement that no
-key shape drives and for the mouth corners (the frown), in each of three pose bins of the estimated yaw (facing: |yaw| < 8 deg; left far: yaw
+key shape drives, and for the mouth corners (the frown) and the eyelids (eyeWide), in each of three pose bins of the estimated yaw (facing: |yaw| < 8 deg; left far: yaw
 > 18; right far: yaw < -18), a least-squares fit of
 
     measurement = intercept(recording) + sum_k c_k * truth_k + sum_j d_j * truth_j
 
 over the frames from 1 s on, with k the nine key shapes and j the other shapes the render moves (so that a
 real sneer is not taken for a blink's cross-talk). The c_k are written as C++ (the d_j are not used; a
-corner's row keeps only the jaw's and the other corner's smile's c_k).
+corner's row keeps only the jaw's and the other corner's smile's c_k, an eyelid's only the jaw's).
 Plain Python 3 (no numpy), like eval_accuracy.py.
 """
 import csv
@@ -29,10 +29,12 @@ KEY = ["jawOpen", "eyeBlink_L", "eyeBlink_R", "mouthSmile_L", "mouthSmile_R", "b
 MEASUREMENTS = ["mouthOpen", "mouthWidth", "lipOffsetX", "browEyeL", "browEyeR", "browInnerL", "browInnerR",
                 "browOuterL", "browOuterR", "eyelidL", "eyelidR", "nostrilL", "nostrilR", "cornerL", "cornerR",
                 "halfWidthL", "halfWidthR", "mouthShiftX", "upperLipL", "upperLipR"]
-# The measurements that drive the key shapes are not fitted, but for the mouth corners: their rows correct
-# the frown, the corner's other side (crosstalk.h), by the jaw and the other corner's smile only.
-SOURCES = {"mouthOpen", "eyelidL", "eyelidR", "browInnerL", "browInnerR", "browEyeL", "browEyeR"}
-OWN_SMILE = {"cornerL": "mouthSmile_L", "cornerR": "mouthSmile_R"}
+# The measurements that drive the key shapes are not fitted, but for the mouth corners and the eyelids:
+# their rows correct the measurement's other side alone (the frown, eyeWide; crosstalk.h), and only by the
+# sources listed here.
+SOURCES = {"mouthOpen", "browInnerL", "browInnerR", "browEyeL", "browEyeR"}
+OTHER_SIDE = {"cornerL": {"jawOpen", "mouthSmile_R"}, "cornerR": {"jawOpen", "mouthSmile_L"},
+              "eyelidL": {"jawOpen"}, "eyelidR": {"jawOpen"}}
 NOT_SHAPES = {"frame", "timestamp_us", "person", "selected", "tx", "ty", "tz", "yaw", "pitch", "roll", "degraded"}
 BINS = {"facing": lambda y: abs(y) < 8.0, "leftFar": lambda y: y > 18.0, "rightFar": lambda y: y < -18.0}
 
@@ -80,9 +82,8 @@ def main():
             y = [m[meas] for _, _, m in data]
             coef = solve(xtx, [sum(r[a] * v for r, v in zip(x, y)) for a in range(cols)])
             c = coef[len(recordings):len(recordings) + len(KEY)]
-            if meas in OWN_SMILE:  # the jaw and the other corner's smile only (a frown comes with browDown)
-                c = [v if KEY[k] == "jawOpen" or (KEY[k].startswith("mouthSmile") and KEY[k] != OWN_SMILE[meas])
-                     else 0.0 for k, v in enumerate(c)]
+            if meas in OTHER_SIDE:  # a real frown comes with browDown: only the listed sources
+                c = [v if KEY[k] in OTHER_SIDE[meas] else 0.0 for k, v in enumerate(c)]
             rows[meas] = c
         model[name] = rows
         print(f"{name}: {len(data)} frames, other shapes {', '.join(moving) or 'none'}")
