@@ -9,9 +9,10 @@ namespace {
 
 /*
  * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b}.json
- * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Cross-talk (session 9)"). Rows: measurements in
+ * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Session 9 result"). Rows: measurements in
  * enum order; columns: kCrosstalkSources. The rows of the measurements that no source drives are non-zero,
- * and the mouth corners' and eyelids' (for the frown and eyeWide) in a few columns. Units: inner eye distances per unit weight.
+ * and the mouth corners' and eyelids' (for the frown and eyeWide) and the near brow's at yaw in a few
+ * columns. Units: inner eye distances per unit weight.
  */
 #include "pipeline/face/crosstalk_model.inc"
 
@@ -27,7 +28,7 @@ uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept
 			for (float c : (*rows)[size_t(i)])
 				if (c != 0.0f)
 					mask |= 1u << i;
-	return mask & ~kCrosstalkSourceMask;
+	return mask & ~(kCrosstalkSourceMask & ~kCrosstalkSecondStageMask);
 }
 
 float crosstalkPrediction(int i, const std::array<float, kCrosstalkSourceCount> &sourceWeights, float yawDeg,

@@ -50,6 +50,13 @@ inline constexpr uint32_t kCrosstalkSourceMask =
 	1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) | 1u << int(Measurement::BrowInnerL) |
 	1u << int(Measurement::BrowInnerR) | 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
 
+/**
+ * \brief The sources corrected themselves, by the other sources, before the targets no source drives: the
+ * brows' distance to their reference, which the near brow of a face turned by 25 deg shortened under every
+ * blink, smile and open jaw (browDown_R 0.2-0.7 on yaw_left.json).
+ */
+inline constexpr uint32_t kCrosstalkSecondStageMask = 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
+
 /** \brief The sources whose other side (side +1: mouthFrown, eyeWide) loses its predicted movement. */
 inline constexpr uint32_t kCrosstalkOtherSideMask = 1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) |
 						    1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR);

@@ -211,7 +211,7 @@ void ExpressionEstimator::estimateRanges() noexcept
 		}
 		/* Never trust a span narrower than part of the population's: it would amplify noise. */
 		/* A measurement cleaned of the key shapes' cross-talk rarely moves: its learned span is the jitter. */
-		const float minFraction = options_.crosstalk && (crosstalkTargets_ >> i & 1u) != 0
+		const float minFraction = options_.crosstalk && ((crosstalkTargets_ & ~kCrosstalkSecondStageMask) >> i & 1u) != 0
 						  ? std::max(options_.minSpanFraction, options_.crosstalkMinSpanFraction)
 						  : options_.minSpanFraction;
 		const float lowFraction = cfg.kind == RangeKind::UniUp ? options_.restSideMinSpanFraction : minFraction;
@@ -277,6 +277,14 @@ void ExpressionEstimator::normalise(int i, float raw, bool held) noexcept
 	/* Within a few noise sigmas of rest reads as rest, then the span is what remains (eq. 8/9). */
 	const float dzUnits = options_.noiseDeadZoneSigmas * noise_[size_t(i)];
 	const float d = g - r.rest;
+	deviation_[size_t(i)] = d;
+	deadZoneUnits_[size_t(i)] = dzUnits;
+	normalised_[size_t(i)] = std::copysign(magnitude(i, d, dzUnits), d);
+}
+
+float ExpressionEstimator::magnitude(int i, float d, float dzUnits) const noexcept
+{
+	const Range &r = ranges_[size_t(i)];
 	const float span = d >= 0 ? r.high - r.rest : r.rest - r.low;
 	float n = span > dzUnits ? std::max(0.0f, std::fabs(d) - dzUnits) / (span - dzUnits) : 0.0f;
 	/* Jitter during an expression inflates the noise estimate: a dead zone wider than the span read a
@@ -285,8 +293,7 @@ void ExpressionEstimator::normalise(int i, float raw, bool held) noexcept
 		n = 1.0f;
 	n = std::min(n, 1.0f);
 	const float dz = options_.deadZone;
-	const float mag = std::max(0.0f, (n - dz) / (1.0f - dz));
-	normalised_[size_t(i)] = std::copysign(mag, d);
+	return std::max(0.0f, (n - dz) / (1.0f - dz));
 }
 
 void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask, float yawDeg) noexcept
@@ -339,24 +346,31 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	/* Weights read on the prior ranges are a guess (a neutral face's blink 0.9 at 1 s): their correction
 	 * would be as well. */
 	std::array<float, kCrosstalkSourceCount> sources{};
-	if (options_.crosstalk) {
-		const float trust = options_.crosstalkAfterLearning ? ownBlend_ : 1.0f;
+	const float trust = options_.crosstalkAfterLearning ? ownBlend_ : 1.0f;
+	auto weigh = [&](uint32_t readyMask) {
 		for (int k = 0; k < kCrosstalkSourceCount; ++k) {
 			const CrosstalkSource &src = kCrosstalkSources[size_t(k)];
-			sources[size_t(k)] = trust * std::clamp(float(src.side) * normalised_[size_t(src.measurement)], 0.0f, 1.0f);
+			const bool ready = (readyMask >> int(src.measurement) & 1u) != 0;
+			sources[size_t(k)] = ready ? trust * std::clamp(float(src.side) * normalised_[size_t(src.measurement)], 0.0f, 1.0f) : 0.0f;
 		}
-	}
-	if (later != 0) {
-		Measurements corrected = m;
-		correctCrosstalk(&corrected, later, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
+	};
+	/* The brows' distance first, by the other sources; then the targets no source drives, by all nine. */
+	Measurements corrected = m;
+	for (const uint32_t pass : {later & kCrosstalkSecondStageMask, later & ~kCrosstalkSecondStageMask}) {
+		if (pass == 0)
+			continue;
+		weigh(kAllMeasurements & ~pass); /* the brows' distance is not weighed yet in its own pass */
+		correctCrosstalk(&corrected, pass, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
 				 options_.farSideFullDeg);
 		for (int i = 0; i < kMeasurementCount; ++i) {
-			if ((later >> i & 1u) == 0)
+			if ((pass >> i & 1u) == 0)
 				continue;
 			teach(i, corrected[size_t(i)]);
 			normalise(i, corrected[size_t(i)], held(i));
 		}
 	}
+	if (options_.crosstalk)
+		weigh(kAllMeasurements);
 	raw_.fill(0.0f);
 	for (size_t k = 0; k < kDrives.size(); ++k) {
 		const ShapeDrive &d = kDrives[k];
@@ -365,12 +379,14 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 		 * and eyeWide: that side alone loses the other sources' predicted movement (crosstalk.h). */
 		if (options_.crosstalk && d.side > 0 && (kCrosstalkOtherSideMask >> int(d.measurement) & 1u) != 0 &&
 		    !held(int(d.measurement))) {
-			const Range &r = ranges_[size_t(d.measurement)];
-			const float predicted = crosstalkPrediction(int(d.measurement), sources, yawDeg, crosstalkModel(),
-								    options_.farSideStartDeg, options_.farSideFullDeg);
+			const int i = int(d.measurement);
+			const float predicted = crosstalkPrediction(i, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
+								    options_.farSideFullDeg);
 			/* Only a predicted frown is taken away: the model's small movements towards the smile side
-			 * would otherwise read as a frown wherever the dead zone had kept the corner at rest. */
-			v -= d.gain * std::max(0.0f, predicted) / std::max(1e-4f, r.high - r.rest);
+			 * would otherwise read as a frown wherever the dead zone had kept the corner at rest. The
+			 * deviation, not the weight: a frown beyond the range with the jaw open still reads. */
+			const float left = deviation_[size_t(i)] - std::max(0.0f, predicted);
+			v = left > 0.0f ? d.gain * magnitude(i, left, deadZoneUnits_[size_t(i)]) : 0.0f;
 		}
 		raw_[size_t(driveIndex_[k])] = std::max(raw_[size_t(driveIndex_[k])], std::clamp(v, 0.0f, 1.0f));
 	}

@@ -146,6 +146,8 @@ private:
 	void estimateRanges() noexcept;
 	/* Measurement i's raw value (or its hold) into normalised_[i]: noise, dead zone, eq. 8/9. */
 	void normalise(int i, float raw, bool held) noexcept;
+	/* A deviation d from measurement i's rest as a weight magnitude (eq. 8/9, the noise and fixed dead zones). */
+	float magnitude(int i, float d, float dzUnits) const noexcept;
 
 	ExpressionOptions options_;
 	std::array<SampleSet, kMeasurementCount> sets_;
@@ -154,6 +156,7 @@ private:
 	std::array<float, kMeasurementCount> noise_{}, last_{}, smoothed_{};
 	std::array<int, kMeasurementCount> heldFrames_{}; /* consecutive frames each measurement has been held */
 	float relaxPerFrame_ = 1.0f; /* a held value's factor per frame after the hold (occlusionRelaxFrames) */
+	std::array<float, kMeasurementCount> deviation_{}, deadZoneUnits_{}; /* the last normalise()'s, per measurement */
 	std::array<float, kMeasurementCount> beforeLast_{}; /* the raw value before last_, for spikeMedian */
 	std::array<float, kMeasurementCount> used_{}; /* the last value normalised, for spikeJumpSigmas */
 	uint32_t deferred_ = 0;                       /* bit i: measurement i's last jump waited a frame */

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How much the channels whose truth is always 0 read during the key expressions (docs/ACCURACY.md,
-"Cross-talk (session 9)").
+"Session 9 result").
 
 usage: crosstalk_report.py TRUTH WEIGHTS [TRUTH WEIGHTS ...] [--skip-s 5] [--fps 30]
 

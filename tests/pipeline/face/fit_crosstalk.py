@@ -1,20 +1,22 @@
 #!/usr/bin/env python3
 """Fit the key shapes' cross-talk into the other measurements (pipeline/face/crosstalk.h, docs/ACCURACY.md
-"Cross-talk (session 9)").
+"Session 9 result").
 
 usage: fit_crosstalk.py --out pipeline/face/crosstalk_model.inc  TRUTH MEAS WEIGHTS [TRUTH MEAS WEIGHTS ...]
 
 Each triple is one calibration render (tests/scenarios/calibration/cal_crosstalk_*.json): its truth.csv,
 `facekiosk analyze --measurements` (the raw measurements after the pose-bias correction, which is what the
 expression estimator sees) and the analysed weights CSV (for the estimated yaw). For each measurement that no
-key shape drives, and for the mouth corners (the frown) and the eyelids (eyeWide), in each of three pose bins of the estimated yaw (facing: |yaw| < 8 deg; left far: yaw
+key shape drives, for the mouth corners (the frown) and the eyelids (eyeWide), and for the brows' distance
+(the second stage), in each of three pose bins of the estimated yaw (facing: |yaw| < 8 deg; left far: yaw
 > 18; right far: yaw < -18), a least-squares fit of
 
     measurement = intercept(recording) + sum_k c_k * truth_k + sum_j d_j * truth_j
 
 over the frames from 1 s on, with k the nine key shapes and j the other shapes the render moves (so that a
 real sneer is not taken for a blink's cross-talk). The c_k are written as C++ (the d_j are not used; a
-corner's row keeps only the jaw's and the other corner's smile's c_k, an eyelid's only the jaw's).
+corner's row keeps only the jaw's and the other corner's smile's c_k, an eyelid's only the jaw's, a brow's
+only the jaw's, blinks' and smiles', and only for the near brow of a turned face).
 Plain Python 3 (no numpy), like eval_accuracy.py.
 """
 import csv
@@ -32,9 +34,13 @@ MEASUREMENTS = ["mouthOpen", "mouthWidth", "lipOffsetX", "browEyeL", "browEyeR",
 # The measurements that drive the key shapes are not fitted, but for the mouth corners and the eyelids:
 # their rows correct the measurement's other side alone (the frown, eyeWide; crosstalk.h), and only by the
 # sources listed here.
-SOURCES = {"mouthOpen", "browInnerL", "browInnerR", "browEyeL", "browEyeR"}
+SOURCES = {"mouthOpen", "browInnerL", "browInnerR"}
 OTHER_SIDE = {"cornerL": {"jawOpen", "mouthSmile_R"}, "cornerR": {"jawOpen", "mouthSmile_L"},
               "eyelidL": {"jawOpen"}, "eyelidR": {"jawOpen"}}
+# The brows' distance is corrected itself, by the sources weighed before it (crosstalk.h, the second stage).
+SECOND_STAGE = {"browEyeL", "browEyeR"}
+FIRST_STAGE_SHAPES = {"jawOpen", "eyeBlink_L", "eyeBlink_R", "mouthSmile_L", "mouthSmile_R"}  # not browInnerUp
+
 NOT_SHAPES = {"frame", "timestamp_us", "person", "selected", "tx", "ty", "tz", "yaw", "pitch", "roll", "degraded"}
 BINS = {"facing": lambda y: abs(y) < 8.0, "leftFar": lambda y: y > 18.0, "rightFar": lambda y: y < -18.0}
 
@@ -84,6 +90,9 @@ def main():
             c = coef[len(recordings):len(recordings) + len(KEY)]
             if meas in OTHER_SIDE:  # a real frown comes with browDown: only the listed sources
                 c = [v if KEY[k] in OTHER_SIDE[meas] else 0.0 for k, v in enumerate(c)]
+            if meas in SECOND_STAGE:  # the near brow of a turned face only
+                near = (name == "leftFar" and meas == "browEyeR") or (name == "rightFar" and meas == "browEyeL")
+                c = [v if KEY[k] in FIRST_STAGE_SHAPES and near else 0.0 for k, v in enumerate(c)]
             rows[meas] = c
         model[name] = rows
         print(f"{name}: {len(data)} frames, other shapes {', '.join(moving) or 'none'}")

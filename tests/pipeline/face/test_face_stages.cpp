@@ -484,98 +484,107 @@ TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
 	}
 }
 
-/* An estimator with or without the cross-talk correction, and the generic face's neutral measurements. */
-struct CrosstalkCase {
-	explicit CrosstalkCase(bool crosstalk)
-	{
-		ExpressionOptions o;
-		o.crosstalk = crosstalk;
-		e.configure(o);
-		EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
-	}
-	ExpressionEstimator e;
-	Measurements rest{};
+namespace {
+
+/*
+ * A key shape (the source) that moves another shape's measurement as the fitted cross-talk model says:
+ * 13 s of the source now and then, then the source alone, then the source with the other shape itself.
+ */
+struct CrosstalkProbe {
+	Measurement source;
+	const char *sourceShape;
+	Measurement target;
+	const char *targetShape;
+	float movementPerWeight; /* the model's coefficient */
+	float yawDeg;
 };
 
+struct CrosstalkReading {
+	float sourceAlone = 0.0f, targetWithSource = 0.0f, targetAfter = 0.0f, source = 0.0f;
+};
+
+CrosstalkReading readCrosstalk(const CrosstalkProbe &p, bool crosstalk)
+{
+	ExpressionOptions o;
+	o.crosstalk = crosstalk;
+	ExpressionEstimator e;
+	e.configure(o);
+	Measurements rest{};
+	EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+	const auto &drives = shapeDrives();
+	auto drive = [&](const char *shape) {
+		return *std::find_if(drives.begin(), drives.end(), [&](const ShapeDrive &d) { return d.shape == shape; });
+	};
+	const ShapeDrive src = drive(p.sourceShape), tgt = drive(p.targetShape);
+	auto span = [&](const ShapeDrive &d) {
+		const PriorRange &r = o.measurements[size_t(d.measurement)].prior;
+		return float(d.side) * (d.side > 0 ? r.highSpan : r.lowSpan);
+	};
+	auto frame = [&](float source, float target) {
+		Measurements f = rest;
+		f[size_t(p.source)] += source * span(src);
+		f[size_t(p.target)] += source * p.movementPerWeight + target * span(tgt);
+		return f;
+	};
+	for (int i = 0; i < 400; ++i) /* 13 s, the source a fifth of the time */
+		e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+	const auto &w = e.weights();
+	const size_t s = *blendshapeIndex(p.sourceShape), t = *blendshapeIndex(p.targetShape);
+	CrosstalkReading out;
+	for (int i = 0; i < 6; ++i)
+		e.update(frame(1.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+	out.source = w[s];
+	out.sourceAlone = w[t];
+	for (int i = 0; i < 6; ++i)
+		e.update(frame(1.0f, 1.0f), 0.9f, 0u, p.yawDeg);
+	out.targetWithSource = w[t];
+	for (int i = 0; i < 10; ++i)
+		e.update(frame(0.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+	out.targetAfter = w[t];
+	return out;
+}
+
+void expectExplainedAway(const CrosstalkProbe &p, float correctedMax, float uncorrectedMin, float realMin)
+{
+	const CrosstalkReading on = readCrosstalk(p, true), off = readCrosstalk(p, false);
+	EXPECT_GT(on.source, 0.8f) << p.sourceShape;
+	EXPECT_LT(on.sourceAlone, correctedMax) << p.targetShape << " read from " << p.sourceShape;
+	EXPECT_GT(off.sourceAlone, uncorrectedMin) << "without the correction: the probe must show the cross-talk";
+	EXPECT_GT(on.targetWithSource, realMin) << "a real " << p.targetShape << " with the " << p.sourceShape;
+	EXPECT_LT(on.targetAfter, 0.1f);
+}
+
+} /* namespace */
+
 /* dlib drags the inner eye corner down when the eye closes: the nostril-to-corner measurement fell with
- * every blink and read noseSneer_L 1.0 (expressions.json, docs/ACCURACY.md "Cross-talk (session 9)"). Here
- * a blink moves the nostril measurement as the fitted model says; a real sneer during a blink must still
- * read. */
+ * every blink and read noseSneer_L 1.0 (expressions.json, docs/ACCURACY.md "Session 9 result"). */
 TEST(Expression, ABlinkIsNotASneerButASneerDuringABlinkIs)
 {
-	const size_t lid = size_t(Measurement::EyelidL), nostril = size_t(Measurement::NostrilL);
-	const float drag = crosstalkModel().facing[nostril][1]; /* per unit of eyeBlink_L */
+	const float drag = crosstalkModel().facing[size_t(Measurement::NostrilL)][1]; /* per unit of eyeBlink_L */
 	ASSERT_LT(drag, -0.03f) << "the model no longer says a blink moves the nostril measurement";
-	const PriorRange lidPrior = ExpressionOptions{}.measurements[lid].prior;
-	const PriorRange sneerPrior = ExpressionOptions{}.measurements[nostril].prior;
-	for (const bool crosstalk : {true, false}) {
-		SCOPED_TRACE(crosstalk ? "cross-talk corrected" : "not corrected");
-		CrosstalkCase c(crosstalk);
-		auto &[e, rest] = c;
-		auto frame = [&](float blink, float sneer) {
-			Measurements f = rest;
-			f[lid] -= blink * lidPrior.lowSpan;
-			f[nostril] += blink * drag - sneer * sneerPrior.lowSpan;
-			return f;
-		};
-		for (int i = 0; i < 400; ++i) /* 13 s, a blink every second */
-			e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f);
-		const auto &w = e.weights();
-		const size_t blinkL = *blendshapeIndex("eyeBlink_L"), sneerL = *blendshapeIndex("noseSneer_L");
-		for (int i = 0; i < 6; ++i)
-			e.update(frame(1.0f, 0.0f), 0.9f);
-		EXPECT_GT(w[blinkL], 0.8f);
-		if (crosstalk)
-			EXPECT_LT(w[sneerL], 0.1f);
-		else
-			EXPECT_GT(w[sneerL], 0.5f);
-		for (int i = 0; i < 6; ++i)
-			e.update(frame(1.0f, 1.0f), 0.9f);
-		EXPECT_GT(w[sneerL], 0.8f) << "a sneer with the eye closed";
-		for (int i = 0; i < 10; ++i)
-			e.update(frame(0.0f, 0.0f), 0.9f);
-		EXPECT_LT(w[sneerL], 0.1f);
-		EXPECT_LT(w[blinkL], 0.1f);
-	}
+	expectExplainedAway({Measurement::EyelidL, "eyeBlink_L", Measurement::NostrilL, "noseSneer_L", drag, 0.0f}, 0.1f, 0.5f, 0.8f);
 }
 
 /* A corner is the smile's measurement and the frown's: at 25 deg of yaw an open jaw moved the far corner
- * down and read mouthFrown_L 1.0 (yaw_left.json). The frown side alone loses the jaw's predicted movement. */
+ * down and read mouthFrown_L 1.0 (yaw_left.json). The frown side alone loses the jaw's predicted movement.
+ * The real frown reads about 0.74: the corner teaches its range uncorrected (it is the smile's source), so
+ * the frown side's span includes the jaw's drop. */
 TEST(Expression, AnOpenJawAtYawIsNotAFrownButAFrownIs)
 {
-	const size_t corner = size_t(Measurement::CornerL), mouth = size_t(Measurement::MouthOpen);
-	const float drop = crosstalkModel().leftFar[corner][0]; /* per unit of jawOpen at +25 deg */
+	const float drop = crosstalkModel().leftFar[size_t(Measurement::CornerL)][0]; /* per unit of jawOpen */
 	ASSERT_GT(drop, 0.05f) << "the model no longer says an open jaw moves the far corner";
-	const ExpressionOptions defaults;
-	const PriorRange jawPrior = defaults.measurements[mouth].prior, cornerPrior = defaults.measurements[corner].prior;
-	for (const bool crosstalk : {true, false}) {
-		SCOPED_TRACE(crosstalk ? "cross-talk corrected" : "not corrected");
-		CrosstalkCase c(crosstalk);
-		auto &[e, rest] = c;
-		auto frame = [&](float jaw, float frown) {
-			Measurements f = rest;
-			f[mouth] += jaw * jawPrior.highSpan;
-			f[corner] += jaw * drop + frown * cornerPrior.highSpan;
-			return f;
-		};
-		constexpr float kYawDeg = 25.0f;
-		for (int i = 0; i < 400; ++i) /* 13 s turned, the jaw open a fifth of the time */
-			e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, kYawDeg);
-		const auto &w = e.weights();
-		const size_t jawOpen = *blendshapeIndex("jawOpen"), frownL = *blendshapeIndex("mouthFrown_L");
-		for (int i = 0; i < 6; ++i)
-			e.update(frame(1.0f, 0.0f), 0.9f, 0u, kYawDeg);
-		EXPECT_GT(w[jawOpen], 0.8f);
-		if (crosstalk)
-			EXPECT_LT(w[frownL], 0.15f);
-		else
-			EXPECT_GT(w[frownL], 0.5f);
-		for (int i = 0; i < 10; ++i)
-			e.update(frame(0.0f, 1.0f), 0.9f, 0u, kYawDeg);
-		/* 0.74 either way: the corner teaches its range uncorrected (it is the smile's source), so the
-		 * frown side's span includes the jaw's drop. */
-		EXPECT_GT(w[frownL], 0.6f) << "a frown with the jaw closed";
-	}
+	expectExplainedAway({Measurement::MouthOpen, "jawOpen", Measurement::CornerL, "mouthFrown_L", drop, 25.0f}, 0.15f, 0.5f, 0.6f);
+}
+
+/* The near brow of a face turned by 25 deg came closer to its reference under every open jaw, blink and
+ * smile (browDown_R 0.2-0.7 on yaw_left.json): its distance is corrected by those sources before it is
+ * weighed (crosstalk.h, the second stage). */
+TEST(Expression, AnOpenJawAtYawIsNotTheNearBrowsFrown)
+{
+	const float pull = crosstalkModel().leftFar[size_t(Measurement::BrowEyeR)][0]; /* per unit of jawOpen */
+	ASSERT_LT(pull, -0.015f) << "the model no longer says an open jaw moves the near brow";
+	EXPECT_EQ(crosstalkModel().facing[size_t(Measurement::BrowEyeR)][0], 0.0f) << "facing the camera nothing is corrected";
+	expectExplainedAway({Measurement::MouthOpen, "jawOpen", Measurement::BrowEyeR, "browDown_R", pull, 25.0f}, 0.05f, 0.1f, 0.8f);
 }
 
 /* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
