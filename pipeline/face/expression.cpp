@@ -210,7 +210,8 @@ void ExpressionEstimator::estimateRanges() noexcept
 			rest = p.rest, low = p.lowSpan, high = p.highSpan;
 		}
 		/* Never trust a span narrower than part of the population's: it would amplify noise. */
-		/* A measurement cleaned of the key shapes' cross-talk rarely moves: its learned span is the jitter. */
+		/* A measurement cleaned of the key shapes' cross-talk rarely moves: its learned span is the jitter
+		 * (not the brows' distance, corrected too but browDown's own source). */
 		const float minFraction = options_.crosstalk && ((crosstalkTargets_ & ~kCrosstalkSecondStageMask) >> i & 1u) != 0
 						  ? std::max(options_.minSpanFraction, options_.crosstalkMinSpanFraction)
 						  : options_.minSpanFraction;
