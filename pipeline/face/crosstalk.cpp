@@ -8,8 +8,8 @@ namespace facekiosk::pipeline {
 namespace {
 
 /*
- * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b}.json
- * (identities 0.7 and -1.2, 0.9 and 1.15 m; docs/ACCURACY.md "Session 9 result"). Rows: measurements in
+ * Fitted by tests/pipeline/face/fit_crosstalk.py on tests/scenarios/calibration/cal_crosstalk_{a,b,c,d}.json
+ * (identities 0.7, -1.2, 1.8 and -0.4 at 0.9, 1.15, 0.7 and 1.35 m; docs/ACCURACY.md "Session 9 result"). Rows: measurements in
  * enum order; columns: kCrosstalkSources. The rows of the measurements that no source drives are non-zero,
  * and the mouth corners' and eyelids' (for the frown and eyeWide) and the near brow's at yaw in a few
  * columns. Units: inner eye distances per unit weight.

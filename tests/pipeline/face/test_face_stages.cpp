@@ -491,11 +491,10 @@ namespace {
  * 13 s of the source now and then, then the source alone, then the source with the other shape itself.
  */
 struct CrosstalkProbe {
-	Measurement source;
-	const char *sourceShape;
+	std::vector<const char *> sourceShapes; /* all at once */
 	Measurement target;
 	const char *targetShape;
-	float movementPerWeight; /* the model's coefficient */
+	float movement; /* the model's coefficients for the sources, summed */
 	float yawDeg;
 };
 
@@ -515,25 +514,30 @@ CrosstalkReading readCrosstalk(const CrosstalkProbe &p, bool crosstalk)
 	auto drive = [&](const char *shape) {
 		return *std::find_if(drives.begin(), drives.end(), [&](const ShapeDrive &d) { return d.shape == shape; });
 	};
-	const ShapeDrive src = drive(p.sourceShape), tgt = drive(p.targetShape);
+	const ShapeDrive tgt = drive(p.targetShape);
 	auto span = [&](const ShapeDrive &d) {
 		const PriorRange &r = o.measurements[size_t(d.measurement)].prior;
 		return float(d.side) * (d.side > 0 ? r.highSpan : r.lowSpan);
 	};
 	auto frame = [&](float source, float target) {
 		Measurements f = rest;
-		f[size_t(p.source)] += source * span(src);
-		f[size_t(p.target)] += source * p.movementPerWeight + target * span(tgt);
+		for (const char *shape : p.sourceShapes) {
+			const ShapeDrive src = drive(shape);
+			f[size_t(src.measurement)] += source * span(src);
+		}
+		f[size_t(p.target)] += source * p.movement + target * span(tgt);
 		return f;
 	};
 	for (int i = 0; i < 400; ++i) /* 13 s, the source a fifth of the time */
 		e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, p.yawDeg);
 	const auto &w = e.weights();
-	const size_t s = *blendshapeIndex(p.sourceShape), t = *blendshapeIndex(p.targetShape);
+	const size_t t = *blendshapeIndex(p.targetShape);
 	CrosstalkReading out;
 	for (int i = 0; i < 6; ++i)
 		e.update(frame(1.0f, 0.0f), 0.9f, 0u, p.yawDeg);
-	out.source = w[s];
+	out.source = 1.0f;
+	for (const char *shape : p.sourceShapes)
+		out.source = std::min(out.source, w[*blendshapeIndex(shape)]);
 	out.sourceAlone = w[t];
 	for (int i = 0; i < 6; ++i)
 		e.update(frame(1.0f, 1.0f), 0.9f, 0u, p.yawDeg);
@@ -547,10 +551,10 @@ CrosstalkReading readCrosstalk(const CrosstalkProbe &p, bool crosstalk)
 void expectExplainedAway(const CrosstalkProbe &p, float correctedMax, float uncorrectedMin, float realMin)
 {
 	const CrosstalkReading on = readCrosstalk(p, true), off = readCrosstalk(p, false);
-	EXPECT_GT(on.source, 0.8f) << p.sourceShape;
-	EXPECT_LT(on.sourceAlone, correctedMax) << p.targetShape << " read from " << p.sourceShape;
+	EXPECT_GT(on.source, 0.8f) << "every source reads";
+	EXPECT_LT(on.sourceAlone, correctedMax) << p.targetShape << " read from " << p.sourceShapes.front();
 	EXPECT_GT(off.sourceAlone, uncorrectedMin) << "without the correction: the probe must show the cross-talk";
-	EXPECT_GT(on.targetWithSource, realMin) << "a real " << p.targetShape << " with the " << p.sourceShape;
+	EXPECT_GT(on.targetWithSource, realMin) << "a real " << p.targetShape << " with the " << p.sourceShapes.front();
 	EXPECT_LT(on.targetAfter, 0.1f);
 }
 
@@ -562,7 +566,7 @@ TEST(Expression, ABlinkIsNotASneerButASneerDuringABlinkIs)
 {
 	const float drag = crosstalkModel().facing[size_t(Measurement::NostrilL)][1]; /* per unit of eyeBlink_L */
 	ASSERT_LT(drag, -0.03f) << "the model no longer says a blink moves the nostril measurement";
-	expectExplainedAway({Measurement::EyelidL, "eyeBlink_L", Measurement::NostrilL, "noseSneer_L", drag, 0.0f}, 0.1f, 0.5f, 0.8f);
+	expectExplainedAway({{"eyeBlink_L"}, Measurement::NostrilL, "noseSneer_L", drag, 0.0f}, 0.1f, 0.5f, 0.8f);
 }
 
 /* A corner is the smile's measurement and the frown's: at 25 deg of yaw an open jaw moved the far corner
@@ -573,18 +577,21 @@ TEST(Expression, AnOpenJawAtYawIsNotAFrownButAFrownIs)
 {
 	const float drop = crosstalkModel().leftFar[size_t(Measurement::CornerL)][0]; /* per unit of jawOpen */
 	ASSERT_GT(drop, 0.05f) << "the model no longer says an open jaw moves the far corner";
-	expectExplainedAway({Measurement::MouthOpen, "jawOpen", Measurement::CornerL, "mouthFrown_L", drop, 25.0f}, 0.15f, 0.5f, 0.6f);
+	expectExplainedAway({{"jawOpen"}, Measurement::CornerL, "mouthFrown_L", drop, 25.0f}, 0.15f, 0.5f, 0.6f);
 }
 
 /* The near brow of a face turned by 25 deg came closer to its reference under every open jaw, blink and
  * smile (browDown_R 0.2-0.7 on yaw_left.json): its distance is corrected by those sources before it is
- * weighed (crosstalk.h, the second stage). */
-TEST(Expression, AnOpenJawAtYawIsNotTheNearBrowsFrown)
+ * weighed (crosstalk.h, the second stage). One source's pull is under the noise dead zone here: the jaw, the
+ * near eye's blink and the far smile together, a smile with the eyes narrowed and the mouth open. */
+TEST(Expression, ASmileWithTheJawOpenAtYawIsNotTheNearBrowsFrown)
 {
-	const float pull = crosstalkModel().leftFar[size_t(Measurement::BrowEyeR)][0]; /* per unit of jawOpen */
-	ASSERT_LT(pull, -0.015f) << "the model no longer says an open jaw moves the near brow";
+	const auto &row = crosstalkModel().leftFar[size_t(Measurement::BrowEyeR)];
+	const float pull = row[0] + row[2] + row[3]; /* jawOpen, eyeBlink_R, mouthSmile_L per unit weight */
+	ASSERT_LT(pull, -0.025f) << "the model no longer says these move the near brow";
 	EXPECT_EQ(crosstalkModel().facing[size_t(Measurement::BrowEyeR)][0], 0.0f) << "facing the camera nothing is corrected";
-	expectExplainedAway({Measurement::MouthOpen, "jawOpen", Measurement::BrowEyeR, "browDown_R", pull, 25.0f}, 0.05f, 0.1f, 0.8f);
+	expectExplainedAway({{"jawOpen", "eyeBlink_R", "mouthSmile_L"}, Measurement::BrowEyeR, "browDown_R", pull, 25.0f}, 0.05f, 0.1f,
+			    0.8f);
 }
 
 /* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
