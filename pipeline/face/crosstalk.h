@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string_view>
 
 #include "pipeline/face/measurements.h"
 
@@ -20,35 +21,42 @@ namespace facekiosk::pipeline {
  * as weights, so a real sneer during a blink still reads.
  */
 
-/** \brief The key shapes that explain the others, in this order: the measurement and the side that drives each. */
+/**
+ * \brief The key shapes that explain the others, in this order (the model's columns, and
+ * tests/pipeline/face/fit_crosstalk.py's KEY): each shape's row of the measurement-to-blendshape table.
+ */
 inline constexpr int kCrosstalkSourceCount = 9;
 struct CrosstalkSource {
+	std::string_view shape;
 	Measurement measurement;
 	int side; /* as ShapeDrive::side */
 };
 inline constexpr std::array<CrosstalkSource, kCrosstalkSourceCount> kCrosstalkSources = {{
-	{Measurement::MouthOpen, +1},  /* jawOpen */
-	{Measurement::EyelidL, -1},    /* eyeBlink_L */
-	{Measurement::EyelidR, -1},    /* eyeBlink_R */
-	{Measurement::CornerL, -1},    /* mouthSmile_L */
-	{Measurement::CornerR, -1},    /* mouthSmile_R */
-	{Measurement::BrowInnerL, +1}, /* browInnerUp_L */
-	{Measurement::BrowInnerR, +1}, /* browInnerUp_R */
-	{Measurement::BrowEyeL, -1},   /* browDown_L */
-	{Measurement::BrowEyeR, -1},   /* browDown_R */
+	{"jawOpen", Measurement::MouthOpen, +1},
+	{"eyeBlink_L", Measurement::EyelidL, -1},
+	{"eyeBlink_R", Measurement::EyelidR, -1},
+	{"mouthSmile_L", Measurement::CornerL, -1},
+	{"mouthSmile_R", Measurement::CornerR, -1},
+	{"browInnerUp_L", Measurement::BrowInnerL, +1},
+	{"browInnerUp_R", Measurement::BrowInnerR, +1},
+	{"browDown_L", Measurement::BrowEyeL, -1},
+	{"browDown_R", Measurement::BrowEyeR, -1},
 }};
 
 /**
- * \brief The measurements the sources drive: never corrected, weighed first. The mouth corners' and the
- * eyelids' rows are used for their other side alone (kCrosstalkOtherSideMask): an open jaw at 25 deg read
- * mouthFrown 1.0, the other corner's smile 0.54, and an open jaw at 0.5-1.5 m eyeWide 0.50. A corner's
+ * \brief The measurements the sources drive: weighed first and not corrected, but for the brows' distance
+ * (kCrosstalkSecondStageMask). The mouth corners' and the eyelids' rows are used for their other side
+ * alone (kCrosstalkOtherSideMask): an open jaw at 25 deg read mouthFrown 1.0, the other corner's smile
+ * 0.54, and an open jaw in distance.json eyeWide 0.50. A corner's
  * row has the jaw's and the other smile's columns only (a real frown comes with browDown, and d3.mp4's
  * fell 0.95 -> 0.8 with the brow's small column in), an eyelid's the jaw's only.
  */
-inline constexpr uint32_t kCrosstalkSourceMask =
-	1u << int(Measurement::MouthOpen) | 1u << int(Measurement::EyelidL) | 1u << int(Measurement::EyelidR) |
-	1u << int(Measurement::CornerL) | 1u << int(Measurement::CornerR) | 1u << int(Measurement::BrowInnerL) |
-	1u << int(Measurement::BrowInnerR) | 1u << int(Measurement::BrowEyeL) | 1u << int(Measurement::BrowEyeR);
+inline constexpr uint32_t kCrosstalkSourceMask = [] {
+	uint32_t mask = 0;
+	for (const CrosstalkSource &s : kCrosstalkSources)
+		mask |= 1u << int(s.measurement);
+	return mask;
+}();
 
 /**
  * \brief The sources corrected themselves, by the other sources, before the targets no source drives: the
@@ -77,13 +85,13 @@ const CrosstalkModel &crosstalkModel() noexcept;
 uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept;
 
 /**
- * \brief Subtract the sources' predicted movement from each measurement in `mask`: `sourceWeights` in [0, 1]
- * in kCrosstalkSources order; the turned rows blend in from |yaw| = startDeg to fullDeg.
+ * \brief The sources' predicted movement of measurement `i`: `sourceWeights` in [0, 1] in kCrosstalkSources
+ * order; the turned rows blend in from |yaw| = startDeg to fullDeg.
  */
-/** \brief The sources' predicted movement of measurement `i` (the same blend). */
 float crosstalkPrediction(int i, const std::array<float, kCrosstalkSourceCount> &sourceWeights, float yawDeg,
 			  const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
 
+/** \brief Subtract crosstalkPrediction() from each measurement in `mask`. */
 void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
 		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
 
