@@ -255,8 +255,11 @@ public:
 					node = values_[s.a] - values_[s.b] > s.thresh ? 2 * node + 1 : 2 * node + 2;
 				}
 				const float *value = leaf + size_t(node - ns) * leafStride;
-				for (int k = 0; k < n2; ++k)
-					shape[k] += value[k];
+				if (n2 == 2 * kLandmarkCount) /* a fixed length, so the compiler vectorises the sum */
+					addFixed<2 * kLandmarkCount>(shape, value);
+				else
+					for (int k = 0; k < n2; ++k)
+						shape[k] += value[k];
 			}
 		}
 		for (int i = 0; i < points_; ++i) {
@@ -266,6 +269,12 @@ public:
 	}
 
 private:
+	template <int N> static void addFixed(float *__restrict dst, const float *__restrict src) noexcept
+	{
+		for (int k = 0; k < N; ++k)
+			dst[k] += src[k];
+	}
+
 	struct Level {
 		int trees = 0, splitsPerTree = 0, pixels = 0;
 		size_t splitOffset = 0, leafOffset = 0, pixelOffset = 0;
