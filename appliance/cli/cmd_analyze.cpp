@@ -441,10 +441,16 @@ int analyze(int argc, char **argv)
 	app.add_flag("!--box-from-bounds", options.rigidBox,
 		     "ablation: the tracked face box follows all 68 points' bounds (the default: the rigid landmarks)");
 	app.add_option("--box-pose-weight", options.boxPoseWeight,
-		       "with depth, how far the tracked face box is pulled to the head pose's box (0: the landmarks' box, before session 4)");
-	app.add_option("--box-pose-yaw-start", options.boxPoseYawStartDeg, "head yaw (deg) from which the pose's box takes over");
+		       "with depth, how far the tracked face box is pulled to the head pose's box (the default 1; 0: the landmarks' box, before session 10)");
+	app.add_option("--box-deadband", options.boxDeadbandPx,
+		       "the tracked face box keeps its place while every edge moves at most this many pixels (0: a new box every frame)")
+		->check(CLI::Range(0, 64));
+	app.add_option("--fit-boxes", options.fitBoxes, "each landmark fit is the mean of this many fits in shifted boxes (1-5; the default 3; 1: before session 10)")
+		->check(CLI::Range(1, 5));
+	app.add_option("--box-jitter", options.boxJitter, "--fit-boxes: the boxes' shift, a share of the box's size");
+	app.add_option("--box-pose-yaw-start", options.boxPoseYawStartDeg, "head yaw (deg) from which the pose's box takes over (the default 0; 12 before session 10)");
 	app.add_option("--box-pose-yaw-full", options.boxPoseYawFullDeg,
-		       "head yaw (deg) from which the pose's box alone is used (<= start: at every yaw)");
+		       "head yaw (deg) from which the pose's box alone is used (<= start, the default: at every yaw; 20 before session 10)");
 	app.add_flag("!--brow-height", options.definitions.browDistance,
 		     "ablation: browDown from the brow's height above p27 (the default: its distance to p27)");
 	app.add_flag("!--no-brow-refine", options.brows.enabled,
@@ -491,6 +497,8 @@ int analyze(int argc, char **argv)
 		       "lid refinement with --lid-offset-rate 0: the point is placed this far below the edge (ied)");
 	app.add_option("--lid-offset-rate", options.lids.offsetRate,
 		       "lid refinement: EMA rate of the person's edge offset from dlib's points, taken off (0: the fixed --lid-edge-offset)");
+	app.add_option("--lid-offset-gate", options.lids.offsetGateIed,
+		       "lid refinement: each frame teaches the person's mean edge offset its own clamped to this far from the mean (ied; 0: unclamped)");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,

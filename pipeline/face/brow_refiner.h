@@ -96,6 +96,11 @@ struct LidRefinerOptions {
 	 * difference from that mean. offsetRate 0: a fixed edgeOffsetIed below the edge. */
 	float offsetRate = 0.01f;
 	float edgeOffsetIed = 0.1f;
+	/* After offsetGateFrames, a frame teaches the mean its offset clamped to this far from the mean (ied;
+	 * 0: unclamped): a blink or a wink held for seconds pulled the mean, and the open eye read eyeWide for
+	 * seconds after it. Clamped, not skipped, so that a mean learnt on odd first frames still moves. */
+	float offsetGateIed = 0.0f;
+	int offsetGateFrames = 30;
 	float minIedPx = 0.0f;
 };
 

@@ -282,6 +282,9 @@ struct FacePipeline::Impl {
 	void refineTurnedBrows(Track &t, const GrayView &img) noexcept;
 	void rememberDetection(Track &t, const PixelRect &box) noexcept;
 	PixelRect trackedBox(const Track &t) const noexcept;
+	/* The landmark fit in a face box, the mean over options.fitBoxes shifted boxes. */
+	bool fitInBox(const GrayView &img, const PixelRect &box, LandmarkPoints *points) noexcept;
+	LandmarkPoints fitScratch{};
 	bool liftWithDepth(Track &t) noexcept;
 	void updateAnchor(Track &t) noexcept;
 	void refineAnchorBySymmetry(Track &t) noexcept;
@@ -513,6 +516,48 @@ PixelRect FacePipeline::Impl::trackedBox(const Track &t) const noexcept
 		int(std::lround(centre.y() + hh))};
 }
 
+namespace {
+
+/* Whether every edge of `box` lies within `px` pixels of `last` (a non-empty box). */
+bool withinDeadband(const PixelRect &box, const PixelRect &last, int px) noexcept
+{
+	if (px <= 0 || last.empty())
+		return false;
+	return std::abs(box.x0 - last.x0) <= px && std::abs(box.y0 - last.y0) <= px && std::abs(box.x1 - last.x1) <= px &&
+	       std::abs(box.y1 - last.y1) <= px;
+}
+
+} /* namespace */
+
+bool FacePipeline::Impl::fitInBox(const GrayView &img, const PixelRect &box, LandmarkPoints *points) noexcept
+{
+	if (options.fitBoxes <= 1)
+		return detector->fit(img, box, points);
+	/* The shifts, in units of boxJitter times the box's size: an even count leaves the box itself out, so
+	 * that every count is symmetric about it. */
+	static constexpr std::array<std::array<float, 2>, 5> kShifts{{{1, 1}, {-1, -1}, {1, -1}, {-1, 1}, {0, 0}}};
+	const int n = std::min(options.fitBoxes, int(kShifts.size()));
+	const int first = n % 2 == 1 ? int(kShifts.size()) - 1 : 0; /* odd: the box itself, then pairs */
+	/* fit()'s convention: the box's corners are (x0, y0) and (x1 - 1, y1 - 1). */
+	const Eigen::Vector2f size(float(box.width()), float(box.height()));
+	const Eigen::Vector2f centre = Eigen::Vector2f(float(box.x0), float(box.y0)) + 0.5f * (size - Eigen::Vector2f(1, 1));
+	std::array<Eigen::Vector2f, kLandmarkCount> sum{};
+	for (auto &q : sum)
+		q.setZero();
+	for (int j = 0; j < n; ++j) {
+		const size_t k = size_t(n % 2 == 1 ? (j == 0 ? first : j - 1) : j);
+		const RotatedBox rb{centre + options.boxJitter * Eigen::Vector2f(kShifts[k][0] * size.x(), kShifts[k][1] * size.y()),
+				    size, 0.0f};
+		if (!detector->fitRotated(img, rb, &fitScratch))
+			return false;
+		for (size_t i = 0; i < sum.size(); ++i)
+			sum[i] += fitScratch[i];
+	}
+	for (size_t i = 0; i < sum.size(); ++i)
+		(*points)[i] = sum[i] / float(n);
+	return true;
+}
+
 bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedPx) noexcept
 {
 	const GrayView img{gray.data, gray.cols, gray.rows, int(gray.step)};
@@ -535,7 +580,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 			if (faces[size_t(i)].width() > faces[size_t(best)].width())
 				best = i;
 		const PixelRect box = faces[size_t(best)];
-		if (!detector->fit(img, box, &t.points))
+		if (!fitInBox(img, box, &t.points))
 			return false;
 		rememberDetection(t, box);
 		return validate();
@@ -545,8 +590,10 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 	 * again only on loss (HOG costs milliseconds and allocates). RGB-only, also every N frames. */
 	bool tracked = false;
 	if (t.haveFace && (ctx.depth || t.sinceDetect < options.redetectEveryFrames)) {
-		const PixelRect box = trackedBox(t);
-		tracked = detector->fit(img, box, &t.points) && validate();
+		PixelRect box = trackedBox(t);
+		if (withinDeadband(box, t.faceBox, options.boxDeadbandPx))
+			box = t.faceBox;
+		tracked = fitInBox(img, box, &t.points) && validate();
 		if (tracked)
 			t.faceBox = box;
 	}

@@ -106,14 +106,23 @@ struct FacePipelineOptions {
 	bool rigidBox = true;
 	/* With depth, how far the tracked box is pulled towards the last detection's box moved and scaled by
 	 * the head pose since then, in which the fitted landmarks play no part (0: rigidBox's box alone; 1: the
-	 * pose's box alone), scaled from 0 at boxPoseYawStartDeg of head yaw to 1 at boxPoseYawFullDeg. Turned
-	 * away by 25 deg, the landmarks' box feeds each fit into the next one and the neutral fit wandered
-	 * between states after the first expressions; facing the camera the landmarks' box helps dlib close the eyes
-	 * (eyeBlink_R r up to 0.11 better). Off by default: at 25 deg it gains mouthSmile_R and the neutral
-	 * maximum but loses browInnerUp_L at +25 deg beyond the brows' noise (docs/ACCURACY.md, session 4). */
-	float boxPoseWeight = 0.0f;
-	float boxPoseYawStartDeg = 12.0f;
-	float boxPoseYawFullDeg = 20.0f;
+	 * pose's box alone), scaled from 0 at boxPoseYawStartDeg of head yaw to 1 at boxPoseYawFullDeg (full <=
+	 * start: at every yaw). A box made from the last fit feeds each fit into the next: on a still face the
+	 * rounded box and dlib's fit fell into a cycle of 10 frames in which the far brow moved 5 mm and browEye
+	 * 0.2 ied. Session 4 kept the landmarks' box (facing the camera it helped dlib close the eyes); since
+	 * session 10 the pose's box is the default at every yaw, with fitBoxes = 3 (docs/ACCURACY.md). */
+	float boxPoseWeight = 1.0f;
+	float boxPoseYawStartDeg = 0.0f;
+	float boxPoseYawFullDeg = 0.0f;
+	/* Each landmark fit is the mean of this many fits (1-5) in boxes shifted diagonally by boxJitter of the
+	 * box's size, the box itself among them when the count is odd: dlib's fit moves with the box by a pixel,
+	 * and the mean moves less (1: one fit in the box itself, before session 10). */
+	int fitBoxes = 3;
+	float boxJitter = 0.02f;
+	/* The tracked box keeps its last place while every edge of the new one lies within this many pixels of
+	 * it (0: a new box every frame, the default). Tried in session 10 against the cycle above and not kept:
+	 * each hold keeps its own error (docs/ACCURACY.md). */
+	int boxDeadbandPx = 0;
 	float zOptM = 0.5f;               /* eq. 4 */
 	float distanceSlope = 0.2f;       /* eq. 4 */
 	float normalAlpha = 0.5f;         /* eq. 5 */

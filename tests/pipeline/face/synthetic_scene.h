@@ -69,12 +69,20 @@ inline Eigen::Vector2f project(const Eigen::Vector3f &p, const ColorIntrinsics &
 class TruthDetector final : public pipeline::LandmarkDetector
 {
 public:
-	TruthDetector(const ColorIntrinsics &K, const std::vector<SceneHead> *heads) : K_(K), heads_(heads) {}
+	TruthDetector(const ColorIntrinsics &K, const std::vector<SceneHead> *heads) : K_(K), heads_(heads)
+	{
+		fittedBoxes.reserve(kFittedBoxesKept); /* recording allocates nothing (the no-allocation tests) */
+	}
+	static constexpr size_t kFittedBoxesKept = 64;
 	std::string_view name() const override { return "truth"; }
 	float mouthOpenM = 0.0f;
 	Eigen::Vector2f biasPx{0.0f, 0.0f}; /* added to every fitted landmark: a fit that drifted off the face */
 	Eigen::Vector2f noseBiasPx{0.0f, 0.0f}; /* added to the nose's landmarks 27-35 only: a fit in another state */
 	pipeline::PixelRect lastFitBox{};   /* the box of the last fit() call */
+	std::vector<pipeline::PixelRect> fittedBoxes; /* each fit() call's box, the first kFittedBoxesKept after a clear */
+	/* Each fit lands |its box's centre - the face box's centre| (x, pixels) to the right: a fit that moves
+	 * with its box, and not linearly, so that a mean of fits shows as a mean. */
+	bool offsetByBoxDistance = false;
 
 	int detectFaces(const pipeline::GrayView &, const pipeline::PixelRect &roi, float,
 			std::span<pipeline::PixelRect> out) noexcept override
@@ -94,14 +102,18 @@ public:
 	bool fit(const pipeline::GrayView &, const pipeline::PixelRect &face, pipeline::LandmarkPoints *points) noexcept override
 	{
 		lastFitBox = face;
+		if (fittedBoxes.size() < kFittedBoxesKept)
+			fittedBoxes.push_back(face);
 		const int cx = (face.x0 + face.x1) / 2, cy = (face.y0 + face.y1) / 2;
 		for (const SceneHead &s : *heads_) {
 			const pipeline::PixelRect b = box(s);
 			if (!s.visible || !s.faceVisible || std::abs((b.x0 + b.x1) / 2 - cx) > b.width() / 2 || std::abs((b.y0 + b.y1) / 2 - cy) > b.height() / 2)
 				continue;
 			points3d(s, points);
+			const float boxOffsetPx =
+				offsetByBoxDistance ? std::fabs(0.5f * float(face.x0 + face.x1 - b.x0 - b.x1)) : 0.0f;
 			for (auto &q : *points)
-				q += biasPx;
+				q += biasPx + Eigen::Vector2f(boxOffsetPx, 0.0f);
 			for (int i = 27; i <= 35; ++i)
 				(*points)[size_t(i)] += noseBiasPx;
 			return true;
@@ -120,6 +132,13 @@ public:
 				p.y() -= mouthOpenM;
 			(*points)[size_t(i)] = project(s.pose.rotation * p + s.pose.translationM, K_);
 		}
+	}
+
+	/* The x centre of the box detectFaces() gives for this head (pixels). */
+	float faceBoxCentreX(const SceneHead &s) const
+	{
+		const pipeline::PixelRect b = box(s);
+		return 0.5f * float(b.x0 + b.x1);
 	}
 
 private:

@@ -415,3 +415,34 @@ TEST(LidRefiner, APersonsOwnOffsetIsLearntAndAMoveStillReads)
 	EXPECT_NEAR(p[37].y(), 98.0f, 0.35f);
 	EXPECT_NEAR(p[43].y(), 98.0f + 6.0f * 0.99f, 0.35f);
 }
+
+/* A wink held for 3 s (90 frames, the left lid's edge 6 px = 0.25 ied below its open place): unclamped, the
+ * left eye's mean offset follows it a long way; clamped at 0.03 ied it moves at most 90 x 0.01 x 0.03 ied,
+ * so the open eye afterwards sits where it did before the wink. The right eye stays open throughout. */
+TEST(LidRefiner, AClampedOffsetIsNotPulledByAHeldWink)
+{
+	for (const float clampIed : {0.0f, 0.03f}) {
+		SCOPED_TRACE(testing::Message() << "clamp " << clampIed);
+		LidRefinerOptions o;
+		o.offsetGateIed = clampIed;
+		LidRefiner refiner(o);
+		LidOffsets offsets;
+		LandmarkPoints p;
+		for (int i = 0; i < 100; ++i) {
+			p = eyeLandmarks();
+			refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets);
+		}
+		const float openMean = offsets.meanIed[1];
+		for (int i = 0; i < 90; ++i) {
+			p = eyeLandmarks();
+			refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
+		}
+		const float drift = std::fabs(offsets.meanIed[1] - openMean);
+		if (clampIed > 0.0f) {
+			EXPECT_LE(drift, 90 * o.offsetRate * clampIed + 1e-4f);
+		} else {
+			EXPECT_GT(drift, 0.05f); /* 0.25 ied x (1 - 0.99^90) = 0.15 */
+		}
+		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
+	}
+}

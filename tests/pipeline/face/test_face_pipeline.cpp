@@ -160,8 +160,94 @@ TEST(FacePipeline, PoseFollowsAHeadTurn)
 	EXPECT_NEAR(end.translationM.z(), 0.9f, 0.03f); /* the generic head only roughly fits the ellipsoid */
 }
 
+/* With fitBoxes = 3 each frame fits the tracked box and two boxes shifted diagonally by boxJitter of its size,
+ * and the landmarks are the three fits' mean; with 1, one fit in the box itself. */
+TEST(FacePipeline, EachFitIsTheMeanOfFitsInShiftedBoxes)
+{
+	for (const int boxes : {1, 3}) {
+		SCOPED_TRACE(testing::Message() << boxes << " boxes");
+		FacePipelineOptions options;
+		options.fitBoxes = boxes;
+		options.boxJitter = 0.05f;
+		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.8f})}}, options);
+		ASSERT_TRUE(s.pipeline_);
+		for (int i = 0; i < 5; ++i)
+			s.step();
+		s.detector_->fittedBoxes.clear();
+		s.detector_->offsetByBoxDistance = true;
+		const FaceResult &r = s.step();
+		ASSERT_EQ(r.personCount, 1);
+		const auto &boxesFitted = s.detector_->fittedBoxes;
+		ASSERT_EQ(int(boxesFitted.size()), boxes);
+		const float widthPx = float(boxesFitted[0].width());
+		const float centre0 = 0.5f * float(boxesFitted[0].x0 + boxesFitted[0].x1);
+		if (boxes == 3) {
+			/* The box itself, then a pair on either side of it. */
+			const float c1 = 0.5f * float(boxesFitted[1].x0 + boxesFitted[1].x1);
+			const float c2 = 0.5f * float(boxesFitted[2].x0 + boxesFitted[2].x1);
+			EXPECT_NEAR(c1 - centre0, 0.05f * widthPx, 1.0f);
+			EXPECT_NEAR(c2 - centre0, -0.05f * widthPx, 1.0f);
+			EXPECT_NEAR(float(boxesFitted[1].y0 - boxesFitted[0].y0), 0.05f * float(boxesFitted[0].height()), 1.0f);
+		}
+		/* The nose tip is where the fits put it on average: each fit's offset is its box's distance from
+		 * the face's box, so the mean of three is not any one fit's. */
+		s.detector_->offsetByBoxDistance = false;
+		LandmarkPoints truth{};
+		s.detector_->points3d(s.heads_[0], &truth);
+		float expectedPx = 0.0f;
+		for (const PixelRect &b : boxesFitted)
+			expectedPx += std::fabs(0.5f * float(b.x0 + b.x1) - s.detector_->faceBoxCentreX(s.heads_[0]));
+		expectedPx /= float(boxesFitted.size());
+		const Landmarks *lm = s.pipeline_->landmarks(r.people[0].id);
+		ASSERT_NE(lm, nullptr);
+		EXPECT_NEAR(lm->pixels[30].x() - truth[30].x(), expectedPx, 0.05f);
+		if (boxes == 3) {
+			EXPECT_GT(expectedPx, 0.03f * widthPx); /* the shifted fits count */
+		}
+	}
+}
+
+namespace {
+
+/* The centre x of the truth detector's last fitted box (pixels). */
+float lastFitCentreX(const Scene &s)
+{
+	return 0.5f * float(s.detector_->lastFitBox.x0 + s.detector_->lastFitBox.x1);
+}
+
+void stepFrames(Scene &s, int frames)
+{
+	for (int i = 0; i < frames; ++i)
+		s.step();
+}
+
+} /* namespace */
+
+/* boxDeadbandPx: the landmarks' box keeps its place while its edges move by at most that many pixels, and
+ * follows a larger move; 0 follows every move. */
+TEST(FacePipeline, TheBoxDeadbandHoldsSmallMovesOnly)
+{
+	for (const int deadbandPx : {0, 3}) {
+		SCOPED_TRACE(testing::Message() << "deadband " << deadbandPx);
+		FacePipelineOptions options;
+		options.fitBoxes = 1;
+		options.boxPoseWeight = 0.0f; /* the landmarks' box, which a drifted fit moves */
+		options.boxDeadbandPx = deadbandPx;
+		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.8f})}}, options);
+		ASSERT_TRUE(s.pipeline_);
+		stepFrames(s, 5);
+		const float x0 = lastFitCentreX(s);
+		s.detector_->biasPx = {2.0f, 0.0f};
+		stepFrames(s, 3);
+		EXPECT_NEAR(lastFitCentreX(s) - x0, deadbandPx > 0 ? 0.0f : 2.0f, 0.6f);
+		s.detector_->biasPx = {8.0f, 0.0f};
+		stepFrames(s, 3);
+		EXPECT_NEAR(lastFitCentreX(s) - x0, 8.0f, 1.5f);
+	}
+}
+
 /* The pose's box (boxPoseWeight 1 at every yaw) moves with the head pose, not with a fit that drifted; the
- * landmarks' box (weight 0, or a frontal face under the default yaw gate) moves with the fit. */
+ * landmarks' box (weight 0, or a frontal face under session 4's yaw gate, 12-20 deg) moves with the fit. */
 TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
 {
 	struct Case {
@@ -171,27 +257,25 @@ TEST(FacePipeline, PoseBoxFollowsTheHeadNotADriftedFit)
 	for (const Case c : {Case{0.0f, 0.0f, false}, Case{1.0f, 20.0f, false}, Case{1.0f, 0.0f, true}}) {
 		SCOPED_TRACE(testing::Message() << "weight " << c.weight << ", yaw full " << c.yawFullDeg);
 		FacePipelineOptions options;
+		options.fitBoxes = 1; /* one fit, in the box under test */
 		options.boxPoseWeight = c.weight;
+		options.boxPoseYawStartDeg = 12.0f;
 		options.boxPoseYawFullDeg = c.yawFullDeg; /* <= start: the pose's box at every yaw */
 		Scene s({{FacePose::fromEuler(0, 0, 0, {0.0f, 0.0f, 0.8f})}}, options);
 		ASSERT_TRUE(s.pipeline_);
-		for (int i = 0; i < 5; ++i)
-			s.step();
-		auto centreX = [&]() { return 0.5f * float(s.detector_->lastFitBox.x0 + s.detector_->lastFitBox.x1); };
-		const float x0 = centreX();
+		stepFrames(s, 5);
+		const float x0 = lastFitCentreX(s);
 		s.detector_->biasPx = {8.0f, 0.0f};
-		for (int i = 0; i < 5; ++i)
-			s.step();
-		EXPECT_NEAR(centreX() - x0, c.poseBox ? 0.0f : 8.0f, 1.5f);
+		stepFrames(s, 5);
+		EXPECT_NEAR(lastFitCentreX(s) - x0, c.poseBox ? 0.0f : 8.0f, 1.5f);
 		s.detector_->biasPx = {0.0f, 0.0f};
 		for (int i = 1; i <= 20; ++i) { /* 3 cm to the image's right over 20 frames */
 			s.heads_[0].pose.translationM.x() = 0.0015f * float(i);
 			s.step();
 		}
-		for (int i = 0; i < 5; ++i)
-			s.step();
+		stepFrames(s, 5);
 		const float expectedPx = ColorIntrinsics{}.fx * 0.03f / 0.8f;
-		EXPECT_NEAR(centreX() - x0, expectedPx, 4.0f);
+		EXPECT_NEAR(lastFitCentreX(s) - x0, expectedPx, 4.0f);
 		EXPECT_EQ(s.step().personCount, 1);
 	}
 }
