@@ -499,6 +499,8 @@ int analyze(int argc, char **argv)
 		       "lid refinement: EMA rate of the person's edge offset from dlib's points, taken off (0: the fixed --lid-edge-offset)");
 	app.add_option("--lid-offset-gate", options.lids.offsetGateIed,
 		       "lid refinement: each frame teaches the person's mean edge offset its own clamped to this far from the mean (ied; 0: unclamped)");
+	app.add_option("--lid-offset-gate-frames", options.lids.offsetGateFrames,
+		       "lid refinement: --lid-offset-gate applies after this many frames of the person");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,
