@@ -394,6 +394,8 @@ int analyze(int argc, char **argv)
 	app.add_option("--rest-side-min-span-fraction", options.expression.restSideMinSpanFraction,
 		       "the same beyond a unidirectional measurement's rest (the eyelid's eyeWide side)");
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
+	app.add_option("--early-dead-zone", options.expression.earlyDeadZone,
+		       "the dead zone is this much wider while a new person's own ranges are blended in (the default 0.2; 0: never, before session 10)");
 	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--spike-median", options.expression.spikeMedian,

@@ -293,7 +293,7 @@ float ExpressionEstimator::magnitude(int i, float d, float dzUnits) const noexce
 	if (options_.beyondRangeReadsFull && std::fabs(d) >= span)
 		n = 1.0f;
 	n = std::min(n, 1.0f);
-	const float dz = options_.deadZone;
+	const float dz = std::min(0.9f, options_.deadZone + options_.earlyDeadZone * (1.0f - ownBlend_));
 	return std::max(0.0f, (n - dz) / (1.0f - dz));
 }
 

@@ -58,6 +58,10 @@ struct ExpressionOptions {
 	 * lid 2.5 % of the inner eye distance above rest as eyeWide 0.2 (three_people, session 6). */
 	float restSideMinSpanFraction = 1.0f;
 	float deadZone = 0.06f;        /* normalised values below this read as 0 (landmark noise at rest) */
+	/* While a new person's own ranges are blended in, the dead zone is this much wider, narrowing with the
+	 * blend (0: deadZone throughout, before session 10): on the prior's ranges a neutral face's largest
+	 * weight averaged 0.10-0.47 over its first 5 s (docs/ACCURACY.md, "Session 10 result"). */
+	float earlyDeadZone = 0.2f;
 	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
 	/* Normalise the median of each measurement's last 3 frames: one frame of latency, but a single-frame

@@ -454,6 +454,45 @@ TEST(Expression, BeyondTheRangeReadsFullHoweverWideTheNoiseDeadZone)
 /* A face held perfectly still (a synthetic render, dlib locked on one fit) drives the noise estimate to 0; its
  * floor keeps the dead zone, so an eyelid a third of eyeWide's span above the learned rest stays neutral
  * (enter_leave's neutral frames read browDown_R 0.16 without it, docs/ACCURACY.md). */
+/* A new person whose lips part a little at rest (a quarter of the prior's jaw span): on the prior's ranges
+ * that reads as jawOpen, less so with the early dead zone, which a wide-open mouth still passes; once the
+ * person's own ranges count (ownBlend 1) the early dead zone is gone and both read the same. */
+TEST(Expression, TheEarlyDeadZoneQuietsAGuessedRestOnly)
+{
+	const auto prior = ExpressionOptions::defaultMeasurementConfigs()[size_t(Measurement::MouthOpen)].prior;
+	Measurements rest{};
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+	const size_t mouth = size_t(Measurement::MouthOpen), jaw = *blendshapeIndex("jawOpen");
+	auto withMouth = [&](float share) {
+		Measurements m = rest;
+		m[mouth] = prior.rest + share * prior.highSpan;
+		return m;
+	};
+	std::array<float, 2> early{}, wide{}, late{};
+	for (int k = 0; k < 2; ++k) {
+		ExpressionOptions o;
+		o.earlyDeadZone = k == 0 ? 0.0f : 0.2f;
+		ExpressionEstimator e;
+		e.configure(o);
+		for (int i = 0; i < 15; ++i) /* half a second: a sample weight of 13.5, below ownWeightStart */
+			e.update(withMouth(0.25f), 0.9f);
+		early[size_t(k)] = e.weights()[jaw];
+		for (int i = 0; i < 5; ++i)
+			e.update(withMouth(1.0f), 0.9f);
+		wide[size_t(k)] = e.weights()[jaw];
+		for (int i = 0; i < 400; ++i) /* the own ranges take over: a mouth that opens now and then */
+			e.update(withMouth(i % 10 < 7 ? 0.25f : 1.0f), 0.9f);
+		for (int i = 0; i < 10; ++i)
+			e.update(withMouth(0.6f), 0.9f);
+		late[size_t(k)] = e.weights()[jaw];
+	}
+	EXPECT_GT(early[0], 0.1f);
+	EXPECT_LT(early[1], 0.5f * early[0]);
+	EXPECT_GT(wide[1], 0.8f);
+	EXPECT_NEAR(late[1], late[0], 1e-5f);
+	EXPECT_GT(late[0], 0.2f);
+}
+
 TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
 {
 	for (const float floor : {0.0f, ExpressionOptions{}.noiseFloor}) {
