@@ -503,6 +503,8 @@ int analyze(int argc, char **argv)
 		       "lid refinement: each frame teaches the person's mean edge offset its own clamped to this far from the mean (ied; 0: unclamped)");
 	app.add_option("--lid-offset-gate-frames", options.lids.offsetGateFrames,
 		       "lid refinement: --lid-offset-gate applies after this many frames of the person");
+	app.add_option("--lid-closing-blink", options.lids.closingBlinkWeight,
+		       "lid refinement: an eye whose last eyeBlink weight is above this does not teach the person's mean offset (the default 0.3; 0: every frame, before session 10)");
 	app.add_option("--brow-edge-offset", options.brows.edgeOffsetIed,
 		       "brow refinement: the point is placed this far below the edge (inner eye distances)");
 	app.add_option("--brow-min-ied-px", options.brows.minIedPx,

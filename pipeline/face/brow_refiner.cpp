@@ -204,11 +204,17 @@ int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *
 		float offsetIed = options_.edgeOffsetIed;
 		if (offsets && options_.offsetRate > 0.0f) {
 			float &mean = offsets->meanIed[eye];
-			const bool clamped = options_.offsetGateIed > 0.0f && offsets->frames[eye] >= options_.offsetGateFrames;
-			const float step = clamped ? std::clamp(edgeIed - mean, -options_.offsetGateIed, options_.offsetGateIed)
-						   : edgeIed - mean;
-			const float k = std::max(options_.offsetRate, 1.0f / float(++offsets->frames[eye]));
-			mean += k * step;
+			const bool learnt = offsets->frames[eye] >= options_.offsetGateFrames;
+			/* A closing eye's offset is not the open eye's: it uses the mean but does not teach it. */
+			const bool closing = options_.closingBlinkWeight > 0.0f && learnt &&
+					     offsets->lastBlink[eye] > options_.closingBlinkWeight;
+			if (!closing) {
+				const bool clamped = options_.offsetGateIed > 0.0f && learnt;
+				const float step = clamped ? std::clamp(edgeIed - mean, -options_.offsetGateIed, options_.offsetGateIed)
+							   : edgeIed - mean;
+				const float k = std::max(options_.offsetRate, 1.0f / float(++offsets->frames[eye]));
+				mean += k * step;
+			}
 			offsetIed = mean;
 		}
 		const float shift = (edgeIed - offsetIed) * f.ied;

@@ -101,6 +101,11 @@ struct LidRefinerOptions {
 	 * seconds after it. Clamped, not skipped, so that a mean learnt on odd first frames still moves. */
 	float offsetGateIed = 0.0f;
 	int offsetGateFrames = 30;
+	/* After offsetGateFrames, an eye whose last eyeBlink weight (LidOffsets::lastBlink) is above this does
+	 * not teach the mean (0: every frame teaches): dlib drags the lid points partly with a blink, so the
+	 * offset of a closing eye is not the open eye's, and a wink held for seconds left the open eye reading
+	 * eyeWide for seconds after it (yaw_right's neutral 0.49; 0.06 with 0.3, docs/ACCURACY.md). */
+	float closingBlinkWeight = 0.3f;
 	float minIedPx = 0.0f;
 };
 
@@ -108,6 +113,7 @@ struct LidRefinerOptions {
 struct LidOffsets {
 	std::array<float, 2> meanIed{}; /* right eye, left eye: the edge above dlib's point, inner eye distances */
 	std::array<int, 2> frames{};
+	std::array<float, 2> lastBlink{}; /* right eye, left eye: the last frame's eyeBlink weight, set by the caller */
 };
 
 /** \brief Refines the upper-lid points of both eyes, each eye alone. Allocates nothing. \context pipeline thread */

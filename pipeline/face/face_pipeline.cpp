@@ -605,6 +605,9 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 			refineTurnedBrows(t, img);
 		else
 			browRefiner.refine(img, &t.points);
+		/* A closing eye's lid offset does not teach the person's mean (LidRefinerOptions::closingBlinkWeight). */
+		constexpr size_t kBlinkR = *blendshapeIndex("eyeBlink_R"), kBlinkL = *blendshapeIndex("eyeBlink_L");
+		t.lidOffsets.lastBlink = {t.expr.weights()[kBlinkR], t.expr.weights()[kBlinkL]};
 		lidRefiner.refine(img, &t.points, &t.lidOffsets);
 		refineMouth(t);
 	}

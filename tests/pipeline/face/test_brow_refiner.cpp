@@ -446,3 +446,41 @@ TEST(LidRefiner, AClampedOffsetIsNotPulledByAHeldWink)
 		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
 	}
 }
+
+/* The same held wink, reported by the estimator (the left eye's last eyeBlink 0.8): the left eye's mean
+ * offset does not move while the blink weight is above closingBlinkWeight (0.3, the default), and learns
+ * again once it falls; 0 lets every frame teach. The right eye, open, learns throughout. */
+TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
+{
+	for (const float closing : {0.0f, 0.3f}) {
+		SCOPED_TRACE(testing::Message() << "closingBlinkWeight " << closing);
+		LidRefinerOptions o;
+		o.closingBlinkWeight = closing;
+		LidRefiner refiner(o);
+		LidOffsets offsets;
+		LandmarkPoints p;
+		for (int i = 0; i < 100; ++i) {
+			p = eyeLandmarks();
+			refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets);
+		}
+		const float openMean = offsets.meanIed[1];
+		offsets.lastBlink = {0.0f, 0.8f};
+		for (int i = 0; i < 90; ++i) {
+			p = eyeLandmarks();
+			refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
+		}
+		if (closing > 0.0f) {
+			EXPECT_NEAR(offsets.meanIed[1], openMean, 1e-6f);
+			EXPECT_NEAR(p[43].y(), 98.0f + 6.0f, 0.35f); /* the wink still reads in full */
+		} else {
+			EXPECT_GT(std::fabs(offsets.meanIed[1] - openMean), 0.05f);
+		}
+		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
+		offsets.lastBlink = {0.0f, 0.0f}; /* open again: the frames teach */
+		p = eyeLandmarks();
+		refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
+		if (closing > 0.0f) {
+			EXPECT_NE(offsets.meanIed[1], openMean);
+		}
+	}
+}
