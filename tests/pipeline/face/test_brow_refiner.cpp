@@ -416,6 +416,23 @@ TEST(LidRefiner, APersonsOwnOffsetIsLearntAndAMoveStillReads)
 	EXPECT_NEAR(p[43].y(), 98.0f + 6.0f * 0.99f, 0.35f);
 }
 
+namespace {
+
+/* `frames` frames with both eyes open, or with the left one shut (its lash line 6 px below the open lid's
+ * edge); dlib's points stay open. \return the last frame's refined points */
+LandmarkPoints refineFrames(LidRefiner &refiner, LidOffsets &offsets, int frames, bool leftShut)
+{
+	LandmarkPoints p{};
+	for (int i = 0; i < frames; ++i) {
+		p = eyeLandmarks();
+		refiner.refine(view(leftShut ? eyeImage(94.6f, 8.0f, 100.6f, 2.0f) : eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p,
+			       &offsets);
+	}
+	return p;
+}
+
+} /* namespace */
+
 /* A wink held for 3 s (90 frames, the left lid's edge 6 px = 0.25 ied below its open place): unclamped, the
  * left eye's mean offset follows it a long way; clamped at 0.03 ied it moves at most 90 x 0.01 x 0.03 ied,
  * so the open eye afterwards sits where it did before the wink. The right eye stays open throughout. */
@@ -427,16 +444,9 @@ TEST(LidRefiner, AClampedOffsetIsNotPulledByAHeldWink)
 		o.offsetGateIed = clampIed;
 		LidRefiner refiner(o);
 		LidOffsets offsets;
-		LandmarkPoints p;
-		for (int i = 0; i < 100; ++i) {
-			p = eyeLandmarks();
-			refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets);
-		}
+		refineFrames(refiner, offsets, 100, false);
 		const float openMean = offsets.meanIed[1];
-		for (int i = 0; i < 90; ++i) {
-			p = eyeLandmarks();
-			refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
-		}
+		refineFrames(refiner, offsets, 90, true);
 		const float drift = std::fabs(offsets.meanIed[1] - openMean);
 		if (clampIed > 0.0f) {
 			EXPECT_LE(drift, 90 * o.offsetRate * clampIed + 1e-4f);
@@ -458,17 +468,10 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 		o.closingBlinkWeight = closing;
 		LidRefiner refiner(o);
 		LidOffsets offsets;
-		LandmarkPoints p;
-		for (int i = 0; i < 100; ++i) {
-			p = eyeLandmarks();
-			refiner.refine(view(eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p, &offsets);
-		}
+		refineFrames(refiner, offsets, 100, false);
 		const float openMean = offsets.meanIed[1];
 		offsets.lastBlink = {0.0f, 0.8f};
-		for (int i = 0; i < 90; ++i) {
-			p = eyeLandmarks();
-			refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
-		}
+		const LandmarkPoints p = refineFrames(refiner, offsets, 90, true);
 		if (closing > 0.0f) {
 			EXPECT_NEAR(offsets.meanIed[1], openMean, 1e-6f);
 			EXPECT_NEAR(p[43].y(), 98.0f + 6.0f, 0.35f); /* the wink still reads in full */
@@ -477,8 +480,7 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 		}
 		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
 		offsets.lastBlink = {0.0f, 0.0f}; /* open again: the frames teach */
-		p = eyeLandmarks();
-		refiner.refine(view(eyeImage(94.6f, 8.0f, 100.6f, 2.0f)), &p, &offsets);
+		refineFrames(refiner, offsets, 1, true);
 		if (closing > 0.0f) {
 			EXPECT_NE(offsets.meanIed[1], openMean);
 		}
