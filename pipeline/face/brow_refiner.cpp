@@ -179,7 +179,8 @@ int BrowRefiner::refine(const GrayView &img, LandmarkPoints *points) noexcept
 	return moved;
 }
 
-int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *offsets) noexcept
+int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *offsets,
+		       const std::array<float, 2> &lastBlink) noexcept
 {
 	shiftsPx_.fill(0.0f);
 	LandmarkPoints &p = *points;
@@ -207,7 +208,7 @@ int LidRefiner::refine(const GrayView &img, LandmarkPoints *points, LidOffsets *
 			const bool learnt = offsets->frames[eye] >= options_.offsetGateFrames;
 			/* A closing eye's offset is not the open eye's: it uses the mean but does not teach it. */
 			const bool closing = options_.closingBlinkWeight > 0.0f && learnt &&
-					     offsets->lastBlink[eye] > options_.closingBlinkWeight;
+					     lastBlink[eye] > options_.closingBlinkWeight;
 			if (!closing) {
 				const bool clamped = options_.offsetGateIed > 0.0f && learnt;
 				const float step = clamped ? std::clamp(edgeIed - mean, -options_.offsetGateIed, options_.offsetGateIed)

@@ -101,10 +101,10 @@ struct LidRefinerOptions {
 	 * seconds after it. Clamped, not skipped, so that a mean learnt on odd first frames still moves. */
 	float offsetGateIed = 0.0f;
 	int offsetGateFrames = 30;
-	/* After offsetGateFrames, an eye whose last eyeBlink weight (LidOffsets::lastBlink) is above this does
+	/* After offsetGateFrames, an eye whose last eyeBlink weight (refine()'s lastBlink) is above this does
 	 * not teach the mean (0: every frame teaches): dlib drags the lid points partly with a blink, so the
 	 * offset of a closing eye is not the open eye's, and a wink held for seconds left the open eye reading
-	 * eyeWide for seconds after it (yaw_right's neutral 0.49; 0.06 with 0.3, docs/ACCURACY.md). */
+	 * eyeWide for seconds after it (yaw_right's neutral 0.49; 0.07 with 0.3, docs/ACCURACY.md). */
 	float closingBlinkWeight = 0.3f;
 	float minIedPx = 0.0f;
 };
@@ -113,7 +113,6 @@ struct LidRefinerOptions {
 struct LidOffsets {
 	std::array<float, 2> meanIed{}; /* right eye, left eye: the edge above dlib's point, inner eye distances */
 	std::array<int, 2> frames{};
-	std::array<float, 2> lastBlink{}; /* right eye, left eye: the last frame's eyeBlink weight, set by the caller */
 };
 
 /** \brief Refines the upper-lid points of both eyes, each eye alone. Allocates nothing. \context pipeline thread */
@@ -124,9 +123,11 @@ public:
 
 	/**
 	 * \brief Move 37, 38, 43, 44 in place. \p offsets: the person's learnt offsets, updated (nullptr, or
-	 * offsetRate 0: the fixed edgeOffsetIed). \return how many of the 4 were moved
+	 * offsetRate 0: the fixed edgeOffsetIed). \p lastBlink: the person's last eyeBlink_R, eyeBlink_L weights
+	 * (LidRefinerOptions::closingBlinkWeight). \return how many of the 4 were moved
 	 */
-	int refine(const GrayView &image, LandmarkPoints *points, LidOffsets *offsets = nullptr) noexcept;
+	int refine(const GrayView &image, LandmarkPoints *points, LidOffsets *offsets = nullptr,
+		   const std::array<float, 2> &lastBlink = {}) noexcept;
 
 	/** \brief The last refine()'s shift of 37, 38, 43, 44 along the face's up axis, pixels (0: kept). */
 	const std::array<float, 4> &shiftsPx() const { return shiftsPx_; }

@@ -533,19 +533,18 @@ bool FacePipeline::Impl::fitInBox(const GrayView &img, const PixelRect &box, Lan
 {
 	if (options.fitBoxes <= 1)
 		return detector->fit(img, box, points);
-	/* The shifts, in units of boxJitter times the box's size: an even count leaves the box itself out, so
-	 * that every count is symmetric about it. */
-	static constexpr std::array<std::array<float, 2>, 5> kShifts{{{1, 1}, {-1, -1}, {1, -1}, {-1, 1}, {0, 0}}};
+	/* The shifts, in units of boxJitter times the box's size: the box itself, then pairs about it. An even
+	 * count leaves the box itself out, so that every count is symmetric about it. */
+	static constexpr std::array<std::array<float, 2>, 5> kShifts{{{0, 0}, {1, 1}, {-1, -1}, {1, -1}, {-1, 1}}};
 	const int n = std::min(options.fitBoxes, int(kShifts.size()));
-	const int first = n % 2 == 1 ? int(kShifts.size()) - 1 : 0; /* odd: the box itself, then pairs */
+	const int first = 1 - n % 2; /* even: from the first pair */
 	/* fit()'s convention: the box's corners are (x0, y0) and (x1 - 1, y1 - 1). */
 	const Eigen::Vector2f size(float(box.width()), float(box.height()));
 	const Eigen::Vector2f centre = Eigen::Vector2f(float(box.x0), float(box.y0)) + 0.5f * (size - Eigen::Vector2f(1, 1));
-	std::array<Eigen::Vector2f, kLandmarkCount> sum{};
-	for (auto &q : sum)
-		q.setZero();
+	std::array<Eigen::Vector2f, kLandmarkCount> sum;
+	sum.fill(Eigen::Vector2f::Zero());
 	for (int j = 0; j < n; ++j) {
-		const size_t k = size_t(n % 2 == 1 ? (j == 0 ? first : j - 1) : j);
+		const size_t k = size_t(first + j);
 		const RotatedBox rb{centre + options.boxJitter * Eigen::Vector2f(kShifts[k][0] * size.x(), kShifts[k][1] * size.y()),
 				    size, 0.0f};
 		if (!detector->fitRotated(img, rb, &fitScratch))
@@ -607,8 +606,7 @@ bool FacePipeline::Impl::fitFace(Track &t, const PixelRect &roi, float expectedP
 			browRefiner.refine(img, &t.points);
 		/* A closing eye's lid offset does not teach the person's mean (LidRefinerOptions::closingBlinkWeight). */
 		constexpr size_t kBlinkR = *blendshapeIndex("eyeBlink_R"), kBlinkL = *blendshapeIndex("eyeBlink_L");
-		t.lidOffsets.lastBlink = {t.expr.weights()[kBlinkR], t.expr.weights()[kBlinkL]};
-		lidRefiner.refine(img, &t.points, &t.lidOffsets);
+		lidRefiner.refine(img, &t.points, &t.lidOffsets, {t.expr.weights()[kBlinkR], t.expr.weights()[kBlinkL]});
 		refineMouth(t);
 	}
 	return t.haveFace;

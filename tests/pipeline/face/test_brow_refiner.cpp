@@ -420,13 +420,14 @@ namespace {
 
 /* `frames` frames with both eyes open, or with the left one shut (its lash line 6 px below the open lid's
  * edge); dlib's points stay open. \return the last frame's refined points */
-LandmarkPoints refineFrames(LidRefiner &refiner, LidOffsets &offsets, int frames, bool leftShut)
+LandmarkPoints refineFrames(LidRefiner &refiner, LidOffsets &offsets, int frames, bool leftShut,
+			    const std::array<float, 2> &lastBlink = {})
 {
 	LandmarkPoints p{};
 	for (int i = 0; i < frames; ++i) {
 		p = eyeLandmarks();
 		refiner.refine(view(leftShut ? eyeImage(94.6f, 8.0f, 100.6f, 2.0f) : eyeImage(94.6f, 8.0f, 94.6f, 8.0f)), &p,
-			       &offsets);
+			       &offsets, lastBlink);
 	}
 	return p;
 }
@@ -470,8 +471,7 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 		LidOffsets offsets;
 		refineFrames(refiner, offsets, 100, false);
 		const float openMean = offsets.meanIed[1];
-		offsets.lastBlink = {0.0f, 0.8f};
-		const LandmarkPoints p = refineFrames(refiner, offsets, 90, true);
+		const LandmarkPoints p = refineFrames(refiner, offsets, 90, true, {0.0f, 0.8f});
 		if (closing > 0.0f) {
 			EXPECT_NEAR(offsets.meanIed[1], openMean, 1e-6f);
 			EXPECT_NEAR(p[43].y(), 98.0f + 6.0f, 0.35f); /* the wink still reads in full */
@@ -479,8 +479,7 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 			EXPECT_GT(std::fabs(offsets.meanIed[1] - openMean), 0.05f);
 		}
 		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
-		offsets.lastBlink = {0.0f, 0.0f}; /* open again: the frames teach */
-		refineFrames(refiner, offsets, 1, true);
+		refineFrames(refiner, offsets, 1, true, {0.0f, 0.0f}); /* open again: the frames teach */
 		if (closing > 0.0f) {
 			EXPECT_NE(offsets.meanIed[1], openMean);
 		}
