@@ -396,7 +396,13 @@ int analyze(int argc, char **argv)
 	app.add_option("--dead-zone", options.expression.deadZone, "normalised values below this read as 0");
 	app.add_option("--early-dead-zone", options.expression.earlyDeadZone,
 		       "the dead zone is this much wider while a new person's own ranges are blended in (the default 0.2; 0: never, before session 10)");
-	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights");
+	app.add_option("--smoothing", options.expression.smoothing, "EMA weight of the new frame's blendshape weights (with --one-euro-min-cutoff 0)");
+	app.add_option("--one-euro-min-cutoff", options.expression.oneEuroMinCutoffHz,
+		       "the weights' One Euro filter: cutoff (Hz) of a still weight (0: the fixed EMA --smoothing)");
+	app.add_option("--one-euro-beta", options.expression.oneEuroBeta,
+		       "the weights' One Euro filter: cutoff added per unit of weight speed (Hz per 1/s)");
+	app.add_option("--one-euro-speed-cutoff", options.expression.oneEuroDerivativeCutoffHz,
+		       "the weights' One Euro filter: cutoff (Hz) of the low-passed weight speed");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--spike-median", options.expression.spikeMedian,
 		       "normalise the median of each measurement's last 3 frames (true/false; one frame of latency)");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 
 namespace facekiosk::pipeline {
@@ -143,6 +144,7 @@ void ExpressionEstimator::reset()
 	deferred_ = 0;
 	weights_.fill(0.0f);
 	raw_.fill(0.0f);
+	speed_.fill(0.0f);
 	frames_ = 0;
 	ownWeight_ = 0.0;
 	ownBlend_ = 0.0f;
@@ -400,9 +402,40 @@ void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint
 	if (options_.farSideDampLateral)
 		for (int i : lateralIndex_)
 			raw_[size_t(i)] *= visibility;
-	const float s = frames_ == 1 ? 1.0f : options_.smoothing;
-	for (size_t i = 0; i < kBlendshapeCount; ++i)
-		weights_[i] += s * (raw_[i] - weights_[i]);
+	filterWeights();
+}
+
+namespace {
+
+/* A first-order low-pass's weight of the new sample at cutoff fc (Hz) for samples dt seconds apart. */
+float lowPassAlpha(float cutoffHz, float dtS)
+{
+	const float tau = 1.0f / (2.0f * std::numbers::pi_v<float> * cutoffHz);
+	return 1.0f / (1.0f + tau / dtS);
+}
+
+} /* namespace */
+
+void ExpressionEstimator::filterWeights() noexcept
+{
+	if (frames_ == 1) { /* a new person: nothing to smooth against */
+		weights_ = raw_;
+		speed_.fill(0.0f);
+		return;
+	}
+	if (options_.oneEuroMinCutoffHz <= 0.0f) {
+		for (size_t i = 0; i < kBlendshapeCount; ++i)
+			weights_[i] += options_.smoothing * (raw_[i] - weights_[i]);
+		return;
+	}
+	const float dtS = 1.0f / options_.frameRateHz;
+	const float aSpeed = lowPassAlpha(options_.oneEuroDerivativeCutoffHz, dtS);
+	for (size_t i = 0; i < kBlendshapeCount; ++i) {
+		/* Signed, then low-passed: a zigzag of landmark noise cancels out, a sustained movement adds up. */
+		speed_[i] += aSpeed * ((raw_[i] - weights_[i]) / dtS - speed_[i]);
+		const float cutoffHz = options_.oneEuroMinCutoffHz + options_.oneEuroBeta * std::fabs(speed_[i]);
+		weights_[i] += lowPassAlpha(cutoffHz, dtS) * (raw_[i] - weights_[i]);
+	}
 }
 
 } /* namespace facekiosk::pipeline */

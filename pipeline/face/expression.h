@@ -62,7 +62,20 @@ struct ExpressionOptions {
 	 * blend (0: deadZone throughout, before session 10): on the prior's ranges a neutral face's largest
 	 * weight averaged 0.10-0.47 over its first 5 s (docs/ACCURACY.md, "Session 10 result"). */
 	float earlyDeadZone = 0.2f;
-	float smoothing = 0.5f;        /* EMA weight of the new frame's weights */
+	float smoothing = 0.5f;        /* EMA weight of the new frame's weights (when oneEuroMinCutoffHz is 0) */
+	/* The weights' temporal filter: a One Euro filter (Casiez et al., CHI 2012) per weight, whose cutoff
+	 * rises with the weight's speed: a still face is smoothed hard (landmark jitter read as expressions),
+	 * a blink is followed with little lag (the fixed EMA left a saturated blink at 0.125 three frames after
+	 * it ended, three_people.json; docs/ACCURACY.md, "Session 11 result").
+	 * Cutoff = oneEuroMinCutoffHz + oneEuroBeta * |dw/dt| (weight units per second), dw/dt low-passed at
+	 * oneEuroDerivativeCutoffHz before its magnitude is taken. oneEuroMinCutoffHz 0: the fixed EMA
+	 * `smoothing` (before session 11). */
+	float oneEuroMinCutoffHz = 2.0f;
+	float oneEuroBeta = 1.5f;
+	float oneEuroDerivativeCutoffHz = 1.0f;
+	/* The frame rate the filter's cutoffs are set for: the Kinect's. Like every other time constant here
+	 * (occlusionHoldFrames, ...) the filter counts frames, so a 24 fps video runs it 20 % slower. */
+	float frameRateHz = 30.0f;
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
 	/* Normalise the median of each measurement's last 3 frames: one frame of latency, but a single-frame
 	 * landmark outlier (both lids 0.31 -> 0.19 -> 0.31 on distance.json frame 382: eyeBlink_R 0.50) no
@@ -148,6 +161,8 @@ public:
 
 private:
 	void estimateRanges() noexcept;
+	/* raw_ into weights_: the fixed EMA or the One Euro filter (ExpressionOptions). */
+	void filterWeights() noexcept;
 	/* Measurement i's raw value (or its hold) into normalised_[i]: noise, dead zone, eq. 8/9. */
 	void normalise(int i, float raw, bool held) noexcept;
 	/* A deviation d from measurement i's rest as a weight magnitude (eq. 8/9, the noise and fixed dead zones). */
@@ -169,6 +184,7 @@ private:
 	std::vector<Sample> scratch_;
 	BlendshapeWeights weights_{};
 	BlendshapeWeights raw_{};
+	BlendshapeWeights speed_{}; /* the One Euro filter's low-passed dw/dt per weight, weight units per second */
 	std::array<int, 64> driveIndex_{};
 	/* Bilateral shapes as (left, right) blendshape indices; lateral mouth shapes */
 	std::array<std::array<int, 2>, 32> pairIndex_{};

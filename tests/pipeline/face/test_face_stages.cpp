@@ -457,17 +457,24 @@ TEST(Expression, BeyondTheRangeReadsFullHoweverWideTheNoiseDeadZone)
 /* A new person whose lips part a little at rest (a quarter of the prior's jaw span): on the prior's ranges
  * that reads as jawOpen, less so with the early dead zone, which a wide-open mouth still passes; once the
  * person's own ranges count (ownBlend 1) the early dead zone is gone and both read the same. */
-TEST(Expression, TheEarlyDeadZoneQuietsAGuessedRestOnly)
+namespace {
+
+/* A frontal face's measurements with the mouth opened by `share` of the prior's span (0: the prior's rest). */
+Measurements withMouthOpen(float share)
 {
 	const auto prior = ExpressionOptions::defaultMeasurementConfigs()[size_t(Measurement::MouthOpen)].prior;
-	Measurements rest{};
-	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
-	const size_t mouth = size_t(Measurement::MouthOpen), jaw = *blendshapeIndex("jawOpen");
-	auto withMouth = [&](float share) {
-		Measurements m = rest;
-		m[mouth] = prior.rest + share * prior.highSpan;
-		return m;
-	};
+	Measurements m{};
+	EXPECT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &m));
+	m[size_t(Measurement::MouthOpen)] = prior.rest + share * prior.highSpan;
+	return m;
+}
+
+} /* namespace */
+
+TEST(Expression, TheEarlyDeadZoneQuietsAGuessedRestOnly)
+{
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	const auto withMouth = withMouthOpen;
 	std::array<float, 2> early{}, wide{}, late{};
 	for (int k = 0; k < 2; ++k) {
 		ExpressionOptions o;
@@ -491,6 +498,61 @@ TEST(Expression, TheEarlyDeadZoneQuietsAGuessedRestOnly)
 	EXPECT_GT(wide[1], 0.8f);
 	EXPECT_NEAR(late[1], late[0], 1e-5f);
 	EXPECT_GT(late[0], 0.2f);
+}
+
+/* The One Euro filter against the fixed EMA on one weight: a zigzag of landmark noise is damped harder, and
+ * an expression that starts or ends is followed at least as fast. */
+TEST(Expression, TheWeightFilterDampsJitterAndFollowsAMove)
+{
+	const size_t jaw = *blendshapeIndex("jawOpen");
+	const auto withMouth = withMouthOpen;
+	std::array<float, 2> zigzag{}, jitterMean{};
+	std::array<int, 2> toOpen{}, toClosed{};
+	for (int k = 0; k < 2; ++k) {
+		SCOPED_TRACE(k == 0 ? "EMA" : "One Euro");
+		ExpressionOptions o;
+		if (k == 0)
+			o.oneEuroMinCutoffHz = 0.0f;
+		ExpressionEstimator e;
+		e.configure(o);
+		for (int i = 0; i < 400; ++i) /* the person's own ranges: a mouth that opens now and then */
+			e.update(withMouth(i % 10 < 7 ? 0.0f : 1.0f), 0.9f);
+		for (int i = 0; i < 30; ++i)
+			e.update(withMouth(0.0f), 0.9f);
+		ASSERT_LT(e.weights()[jaw], 0.01f);
+		float last = 0.0f, sum = 0.0f;
+		for (int i = 0; i < 60; ++i) { /* half open, with a frame-to-frame zigzag */
+			e.update(withMouth(i % 2 ? 0.6f : 0.4f), 0.9f);
+			if (i >= 30) {
+				zigzag[size_t(k)] += std::fabs(e.weights()[jaw] - last);
+				sum += e.weights()[jaw];
+			}
+			last = e.weights()[jaw];
+		}
+		jitterMean[size_t(k)] = sum / 30.0f;
+		for (int i = 0; i < 30; ++i)
+			e.update(withMouth(0.0f), 0.9f);
+		ASSERT_LT(e.weights()[jaw], 0.01f);
+		for (toOpen[size_t(k)] = 1; toOpen[size_t(k)] < 30; ++toOpen[size_t(k)]) {
+			e.update(withMouth(1.0f), 0.9f);
+			if (e.weights()[jaw] > 0.9f)
+				break;
+		}
+		for (int i = 0; i < 30; ++i)
+			e.update(withMouth(1.0f), 0.9f);
+		for (toClosed[size_t(k)] = 1; toClosed[size_t(k)] < 30; ++toClosed[size_t(k)]) {
+			e.update(withMouth(0.0f), 0.9f);
+			if (e.weights()[jaw] < 0.1f)
+				break;
+		}
+	}
+	EXPECT_GT(zigzag[0], 0.5f); /* the zigzag does reach the EMA's weight */
+	EXPECT_LT(zigzag[1], 0.7f * zigzag[0]);
+	EXPECT_NEAR(jitterMean[1], jitterMean[0], 0.05f); /* damped about the same value */
+	EXPECT_LT(toOpen[0], 30);
+	EXPECT_LE(toOpen[1], toOpen[0]);
+	EXPECT_LT(toClosed[0], 30);
+	EXPECT_LE(toClosed[1], toClosed[0]);
 }
 
 TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
