@@ -23,7 +23,8 @@ namespace facekiosk::pipeline {
 
 /**
  * \brief The key shapes that explain the others, in this order (the model's columns, and
- * tests/pipeline/face/fit_crosstalk.py's KEY): each shape's row of the measurement-to-blendshape table.
+ * tests/pipeline/face/fit_crosstalk.py's KEY): each shape's row of the measurement-to-blendshape table
+ * (expression.cpp's kDrives; test Expression.EachCrosstalkSourceIsItsShapesDrive keeps the two equal).
  */
 inline constexpr int kCrosstalkSourceCount = 9;
 struct CrosstalkSource {

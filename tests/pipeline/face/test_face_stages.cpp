@@ -728,6 +728,21 @@ TEST(Expression, ZeroWeightFramesAreFollowedButTeachNothing)
 	}
 }
 
+/* The cross-talk model's columns are named by shape; their measurement and side must be that shape's drive,
+ * or the fitted model would silently describe the wrong measurement (the two tables live apart). */
+TEST(Expression, EachCrosstalkSourceIsItsShapesDrive)
+{
+	for (const CrosstalkSource &src : kCrosstalkSources) {
+		SCOPED_TRACE(std::string(src.shape));
+		const auto drives = shapeDrives();
+		const auto d = std::find_if(drives.begin(), drives.end(), [&](const ShapeDrive &x) { return x.shape == src.shape; });
+		ASSERT_NE(d, drives.end());
+		EXPECT_EQ(int(d->measurement), int(src.measurement));
+		EXPECT_EQ(d->side, src.side);
+		EXPECT_EQ(std::count_if(drives.begin(), drives.end(), [&](const ShapeDrive &x) { return x.shape == src.shape; }), 1);
+	}
+}
+
 TEST(Expression, AtLeastTwentyShapesDriven)
 {
 	std::array<bool, kBlendshapeCount> driven{};
