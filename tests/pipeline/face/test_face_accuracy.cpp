@@ -5,7 +5,8 @@
  * margin, so that a regression fails CI while noise does not: jawOpen, the blinks and the smiles (r >= 0.9,
  * MAE <= 0.1; measured 0.97-0.98 and 0.03-0.04) and the head pose (median within 2.5 deg and 5 mm).
  * A second scenario stands the person turned by +-25 deg from the first frame, where the pose anchor must
- * not take the turned face for a frontal one (the Must-show: within 2 deg and 5 mm).
+ * not take the turned face for a frontal one (the Must-show: within 2 deg and 5 mm). The first scenario is
+ * also run with four other faces (lower floors for the smiles and the pose).
  * Skips without ../shared or dlib's model.
  */
 #include <algorithm>
@@ -177,6 +178,43 @@ TEST(FaceAccuracy, ShortSyntheticScenarioMeetsTheFloor)
 	EXPECT_LE(median(r.positionMm), 5.0);
 	EXPECT_LE(median(r.angleDeg), 2.5);
 }
+
+/* The same scenario with another face: seven of the nine accuracy scenarios use only the generic face,
+ * from which the population prior was measured (docs/ACCURACY.md, "Beyond the evaluation's faces"). The
+ * jaw and the blinks must hold for any face. The smiles and the pose depend on the face, so their floors
+ * are lower. Those floors sit under the measured values, so that a regression fails; they are not the
+ * target. The identities are the calibration renders' faces. */
+class AnotherFace : public ::testing::TestWithParam<double>
+{
+};
+
+TEST_P(AnotherFace, StillReadsTheJawTheBlinksAndTheSmiles)
+{
+	std::string json = kScenario;
+	const std::string id = R"("id": 1, )";
+	json.replace(json.find(id), id.size(), id + R"("identity": )" + std::to_string(GetParam()) + ", ");
+	const ScenarioRun r = runScenario(json.c_str(), kScoreFromS, FacePipelineOptions{},
+			  {Channel("jawOpen"), Channel("eyeBlink_L"), Channel("eyeBlink_R"), Channel("mouthSmile_L"),
+			   Channel("mouthSmile_R")});
+	ASSERT_GT(r.scored, 0);
+	EXPECT_GE(r.found, r.scored - 2);
+	/* Measured (session 11, the four faces): jaw 0.957-0.968, blinks 0.938-0.980, smiles 0.916-0.975, MAE
+	 * at most 0.107; the pose's median 1.5-5.2 deg and 3.4-10.6 mm (the Must-show's 2 deg / 5 mm is not
+	 * met for three of them: the face's shape tilts the anchor, docs/ACCURACY.md). */
+	for (const Channel &c : r.channels) {
+		const double rc = pearson(c.truth, c.estimate);
+		std::printf("identity %+.1f %-14s r %.3f MAE %.3f\n", GetParam(), c.name, rc, c.mae());
+		const bool smile = std::string(c.name).starts_with("mouthSmile");
+		EXPECT_GE(rc, smile ? 0.85 : 0.9) << c.name;
+		EXPECT_LE(c.mae(), 0.15) << c.name;
+	}
+	std::printf("identity %+.1f: neutral max %.3f, position median %.1f mm, angle median %.2f deg\n", GetParam(),
+		    r.neutralMax, median(r.positionMm), median(r.angleDeg));
+	EXPECT_LE(median(r.angleDeg), 7.0);
+	EXPECT_LE(median(r.positionMm), 15.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(FaceAccuracy, AnotherFace, ::testing::Values(0.7, -1.2, 1.8, -0.4));
 
 class TurnedFromTheStart : public ::testing::TestWithParam<int>
 {
