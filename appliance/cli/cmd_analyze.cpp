@@ -403,6 +403,10 @@ int analyze(int argc, char **argv)
 		       "the weights' One Euro filter: cutoff added per unit of weight speed (Hz per 1/s)");
 	app.add_option("--one-euro-speed-cutoff", options.expression.oneEuroDerivativeCutoffHz,
 		       "the weights' One Euro filter: cutoff (Hz) of the low-passed weight speed");
+	app.add_option("--yaw-rest", options.expression.yawRest,
+		       "true: the person's own rest per yaw bin corrects a turned face's measurements (session 11; off by default)");
+	app.add_option("--yaw-rest-min-frames", options.expression.yawRestMinFrames,
+		       "frames the facing bin and a side's bin need before the per-yaw rest corrects that side");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--spike-median", options.expression.spikeMedian,
 		       "normalise the median of each measurement's last 3 frames (true/false; one frame of latency)");

@@ -145,6 +145,10 @@ void ExpressionEstimator::reset()
 	weights_.fill(0.0f);
 	raw_.fill(0.0f);
 	speed_.fill(0.0f);
+	for (auto &q : yawRest_)
+		q.fill(0.0f);
+	for (auto &n : yawRestFrames_)
+		n.fill(0);
 	frames_ = 0;
 	ownWeight_ = 0.0;
 	ownBlend_ = 0.0f;
@@ -299,9 +303,37 @@ float ExpressionEstimator::magnitude(int i, float d, float dzUnits) const noexce
 	return std::max(0.0f, (n - dz) / (1.0f - dz));
 }
 
-void ExpressionEstimator::update(const Measurements &m, float sampleWeight, uint32_t heldMask, float yawDeg) noexcept
+void ExpressionEstimator::correctYawRest(Measurements &m, float yawDeg, bool learn, uint32_t heldBits) noexcept
+{
+	const ExpressionOptions &o = options_;
+	const int bin = yawDeg < -o.yawRestSplitDeg ? 0 : yawDeg > o.yawRestSplitDeg ? 2 : 1;
+	const int side = yawDeg < 0.0f ? 0 : 2;
+	const float share = std::min(std::fabs(yawDeg), o.yawRestFullDeg) / o.yawRestFullDeg;
+	for (int i = 0; i < kMeasurementCount; ++i) {
+		auto &q = yawRest_[size_t(i)];
+		auto &n = yawRestFrames_[size_t(i)];
+		const float v = m[size_t(i)];
+		if (learn && (heldBits >> i & 1u) == 0) {
+			/* Every bin starts at the person's first value, so the correction starts at 0 and grows only as
+			 * the bins' medians (a fixed-step sign update, as RunningMinMax's) move apart: an expression in
+			 * the first frames moves them all alike, and a short one moves a median little. */
+			if (n[0] + n[1] + n[2] == 0)
+				q.fill(v);
+			++n[size_t(bin)];
+			q[size_t(bin)] += o.yawRestStep * (v > q[size_t(bin)] ? 1.0f : -1.0f);
+		}
+		if (n[1] >= o.yawRestMinFrames && n[size_t(side)] >= o.yawRestMinFrames)
+			m[size_t(i)] -= share * (q[size_t(side)] - q[1]);
+	}
+}
+
+void ExpressionEstimator::update(const Measurements &measured, float sampleWeight, uint32_t heldMask, float yawDeg,
+				 bool yawFromDepth) noexcept
 {
 	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
+	Measurements m = measured;
+	if (options_.yawRest && yawFromDepth)
+		correctYawRest(m, yawDeg, sampleWeight > 0.0f, heldBits);
 	auto held = [&](int i) { return (heldBits >> i & 1u) != 0; };
 	const float visibility = farSideVisibility(yawDeg);
 	const bool leftFar = yawDeg > 0.0f;

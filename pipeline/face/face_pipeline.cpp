@@ -1126,7 +1126,7 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
 		for (auto &t : s.tracks)
 			if (t.active && t.measValid)
-				t.expr.update(t.meas, t.sampleW, t.heldMeasurements, headYawDeg(t));
+				t.expr.update(t.meas, t.sampleW, t.heldMeasurements, headYawDeg(t), s.ctx.depth && t.poseValid && !t.degraded);
 	});
 	for (auto &s : m.stages)
 		if (s->configure(options.width, options.height) < 0)

@@ -555,6 +555,49 @@ TEST(Expression, TheWeightFilterDampsJitterAndFollowsAMove)
 	EXPECT_LE(toClosed[1], toClosed[0]);
 }
 
+/* ExpressionOptions::yawRest: a measurement that a turned face reads higher at rest (a neutral face's far
+ * half-width, +0.5 of its prior span at +25 deg) is learnt as that side's rest and does not read as a
+ * stretch, while a real stretch there still does. Without it the turned rest reads as the shape. */
+TEST(Expression, APersonsOwnRestPerYawTakesAPoseBiasOut)
+{
+	const auto prior = ExpressionOptions::defaultMeasurementConfigs()[size_t(Measurement::HalfWidthL)].prior;
+	Measurements rest{};
+	ASSERT_TRUE(computeMeasurements(frontalLandmarks(0.0f), &rest));
+	const size_t half = size_t(Measurement::HalfWidthL), stretch = *blendshapeIndex("mouthStretch_L");
+	auto turned = [&](float share) {
+		Measurements m = rest;
+		m[half] += 0.5f * prior.highSpan + share * prior.highSpan;
+		return m;
+	};
+	std::array<float, 2> turnedNeutral{}, turnedStretch{};
+	for (int k = 0; k < 2; ++k) {
+		SCOPED_TRACE(k == 0 ? "without" : "with the per-yaw rest");
+		ExpressionOptions o;
+		o.yawRest = k == 1;
+		ExpressionEstimator e;
+		e.configure(o);
+		for (int round = 0; round < 3; ++round) { /* facing, then turned, 4 s each */
+			for (int i = 0; i < 120; ++i)
+				e.update(rest, 0.9f, 0, 0.0f);
+			for (int i = 0; i < 120; ++i)
+				e.update(turned(0.0f), 0.9f, 0, 25.0f);
+		}
+		turnedNeutral[size_t(k)] = e.weights()[stretch];
+		for (int i = 0; i < 10; ++i)
+			e.update(turned(1.0f), 0.9f, 0, 25.0f);
+		turnedStretch[size_t(k)] = e.weights()[stretch];
+		/* RGB-only (no depth pose): the per-yaw rest neither learns nor corrects. */
+		ExpressionEstimator rgb;
+		rgb.configure(o);
+		for (int i = 0; i < 240; ++i)
+			rgb.update(i < 120 ? rest : turned(0.0f), 0.9f, 0, i < 120 ? 0.0f : 25.0f, false);
+		EXPECT_GT(rgb.weights()[stretch], 0.1f);
+	}
+	EXPECT_GT(turnedNeutral[0], 0.1f);
+	EXPECT_LT(turnedNeutral[1], 0.05f);
+	EXPECT_GT(turnedStretch[1], 0.5f);
+}
+
 TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
 {
 	for (const float floor : {0.0f, ExpressionOptions{}.noiseFloor}) {
