@@ -407,6 +407,8 @@ int analyze(int argc, char **argv)
 		       "true: the person's own rest per yaw bin corrects a turned face's measurements (session 11; off by default)");
 	app.add_option("--yaw-rest-min-frames", options.expression.yawRestMinFrames,
 		       "frames the facing bin and a side's bin need before the per-yaw rest corrects that side");
+	app.add_option("--yaw-rest-pitch-split", options.expression.yawRestPitchSplitDeg,
+		       "the per-yaw rest's bins are over pitch too, split at this many degrees (0: yaw only)");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--spike-median", options.expression.spikeMedian,
 		       "normalise the median of each measurement's last 3 frames (true/false; one frame of latency)");

@@ -303,12 +303,20 @@ float ExpressionEstimator::magnitude(int i, float d, float dzUnits) const noexce
 	return std::max(0.0f, (n - dz) / (1.0f - dz));
 }
 
-void ExpressionEstimator::correctYawRest(Measurements &m, float yawDeg, bool learn, uint32_t heldBits) noexcept
+void ExpressionEstimator::correctYawRest(Measurements &m, float yawDeg, float pitchDeg, bool learn, uint32_t heldBits) noexcept
 {
 	const ExpressionOptions &o = options_;
-	const int bin = yawDeg < -o.yawRestSplitDeg ? 0 : yawDeg > o.yawRestSplitDeg ? 2 : 1;
-	const int side = yawDeg < 0.0f ? 0 : 2;
-	const float share = std::min(std::fabs(yawDeg), o.yawRestFullDeg) / o.yawRestFullDeg;
+	constexpr int kFacing = 4;
+	const int yawBin = yawDeg < -o.yawRestSplitDeg ? 0 : yawDeg > o.yawRestSplitDeg ? 2 : 1;
+	const bool pitchBins = o.yawRestPitchSplitDeg > 0.0f;
+	const int pitchBin = !pitchBins ? 1 : pitchDeg < -o.yawRestPitchSplitDeg ? 0 : pitchDeg > o.yawRestPitchSplitDeg ? 2 : 1;
+	const int bin = 3 * yawBin + pitchBin;
+	/* The bin whose difference from facing is applied: the current one, or with the yaw-only bins the
+	 * current side's, by how far the head is turned or pitched towards that bin's centre. */
+	const int side = pitchBins ? bin : 3 * (yawDeg < 0.0f ? 0 : 2) + 1;
+	const float yawShare = std::min(std::fabs(yawDeg), o.yawRestFullDeg) / o.yawRestFullDeg;
+	const float pitchShare = pitchBins ? std::min(std::fabs(pitchDeg), o.yawRestPitchFullDeg) / o.yawRestPitchFullDeg : 0.0f;
+	const float share = pitchBins ? std::max(yawBin != 1 ? yawShare : 0.0f, pitchBin != 1 ? pitchShare : 0.0f) : yawShare;
 	for (int i = 0; i < kMeasurementCount; ++i) {
 		auto &q = yawRest_[size_t(i)];
 		auto &n = yawRestFrames_[size_t(i)];
@@ -317,23 +325,23 @@ void ExpressionEstimator::correctYawRest(Measurements &m, float yawDeg, bool lea
 			/* Every bin starts at the person's first value, so the correction starts at 0 and grows only as
 			 * the bins' medians (a fixed-step sign update, as RunningMinMax's) move apart: an expression in
 			 * the first frames moves them all alike, and a short one moves a median little. */
-			if (n[0] + n[1] + n[2] == 0)
+			if (std::all_of(n.begin(), n.end(), [](int c) { return c == 0; }))
 				q.fill(v);
 			++n[size_t(bin)];
 			q[size_t(bin)] += o.yawRestStep * (v > q[size_t(bin)] ? 1.0f : -1.0f);
 		}
-		if (n[1] >= o.yawRestMinFrames && n[size_t(side)] >= o.yawRestMinFrames)
-			m[size_t(i)] -= share * (q[size_t(side)] - q[1]);
+		if (side != kFacing && n[kFacing] >= o.yawRestMinFrames && n[size_t(side)] >= o.yawRestMinFrames)
+			m[size_t(i)] -= share * (q[size_t(side)] - q[kFacing]);
 	}
 }
 
 void ExpressionEstimator::update(const Measurements &measured, float sampleWeight, uint32_t heldMask, float yawDeg,
-				 bool yawFromDepth) noexcept
+				 bool yawFromDepth, float pitchDeg) noexcept
 {
 	const uint32_t heldBits = frames_ > 0 ? heldMask : 0u; /* the first frame initialises every measurement */
 	Measurements m = measured;
 	if (options_.yawRest && yawFromDepth)
-		correctYawRest(m, yawDeg, sampleWeight > 0.0f, heldBits);
+		correctYawRest(m, yawDeg, pitchDeg, sampleWeight > 0.0f, heldBits);
 	auto held = [&](int i) { return (heldBits >> i & 1u) != 0; };
 	const float visibility = farSideVisibility(yawDeg);
 	const bool leftFar = yawDeg > 0.0f;

@@ -76,19 +76,21 @@ struct ExpressionOptions {
 	/* The frame rate the filter's cutoffs are set for: the Kinect's. Like every other time constant here
 	 * (occlusionHoldFrames, ...) the filter counts frames, so a 24 fps video runs it 20 % slower. */
 	float frameRateHz = 30.0f;
-	/* The person's own rest per yaw (session 11, off: not yet robust): each measurement's running median is
-	 * kept in three yaw bins (below -yawRestSplitDeg, between, above +yawRestSplitDeg), and once the facing
-	 * bin and the bin of the current side each hold yawRestMinFrames frames, the side's difference from
-	 * facing is subtracted, in proportion to |yaw| up to yawRestFullDeg. The population's pose bias
-	 * (pose_bias.h) leaves what differs between faces: on the calibration faces the far mouth corner read a
-	 * smile on every neutral frame at +25 deg, and with this the four faces meet 20 of 36 key cells, not 15.
-	 * But a bin's first frames set its start, and with 30 frames head_pose's open jaw in its first second
-	 * made the facing rest and read 71 of 79 (docs/ACCURACY.md, "Session 11 result"). With a depth pose
-	 * only: RGB-only yaw is PnP's. */
+	/* The person's own rest per pose (session 11, off: not yet robust): each measurement's running median
+	 * is kept in 3 x 3 bins of yaw (split at +-yawRestSplitDeg) and pitch (+-yawRestPitchSplitDeg; 0: yaw
+	 * only), and once the facing bin and the current one each hold yawRestMinFrames frames, the current
+	 * bin's difference from facing is subtracted, in proportion to |yaw| up to yawRestFullDeg or |pitch| up
+	 * to yawRestPitchFullDeg. The population's pose bias (pose_bias.h) leaves what differs between faces: on
+	 * the calibration faces the far mouth corner read a smile on every neutral frame at +25 deg, and with
+	 * this the four faces meet 20 of 36 key cells, not 15. But a bin that a person holds while expressing
+	 * takes in part of the expression: head_pose's brows fell to 0.76-0.89 at 30 frames (docs/ACCURACY.md,
+	 * "Session 11 result"). With a depth pose only: RGB-only yaw and pitch are PnP's. */
 	bool yawRest = false;
 	int yawRestMinFrames = 60;
 	float yawRestSplitDeg = 12.5f;
 	float yawRestFullDeg = 25.0f;
+	float yawRestPitchSplitDeg = 7.5f; /* the bins are over pitch too (0: yaw only) */
+	float yawRestPitchFullDeg = 15.0f;
 	float yawRestStep = 0.001f; /* the running median's step per frame, normalised units */
 	float measurementSmoothing = 1.0f; /* EMA weight of the new measurement before normalisation (1: none) */
 	/* Normalise the median of each measurement's last 3 frames: one frame of latency, but a single-frame
@@ -159,11 +161,11 @@ public:
 	 * \brief Add one frame's measurements with sample weight w (eq. 4, 5) and recompute the weights. The
 	 * measurements whose bit is set in `heldMask` (bit i = Measurement i; e.g. occluded by a hand) add no
 	 * sample and keep their last normalised value for occlusionHoldFrames, then relax towards rest. `yawDeg` is the head's yaw (> 0: the subject's left side
-	 * turned away), for the far-side options; `yawFromDepth`: that yaw comes from the depth pose (the per-yaw rests
-	 * learn and correct only then).
+	 * turned away), for the far-side options; `yawFromDepth`: that yaw and `pitchDeg` come from the depth pose
+	 * (the per-pose rests learn and correct only then).
 	 */
 	void update(const Measurements &measured, float sampleWeight, uint32_t heldMask = 0, float yawDeg = 0.0f,
-		    bool yawFromDepth = true) noexcept;
+		    bool yawFromDepth = true, float pitchDeg = 0.0f) noexcept;
 	/** \brief The far side's visibility in [0, 1] at this yaw (1: frontal). */
 	float farSideVisibility(float yawDeg) const noexcept;
 	const BlendshapeWeights &weights() const { return weights_; }
@@ -200,10 +202,10 @@ private:
 	std::vector<Sample> scratch_;
 	BlendshapeWeights weights_{};
 	BlendshapeWeights raw_{};
-	/* The person's own rest per yaw bin (yaw < -split, between, > +split), a running median per measurement. */
-	std::array<std::array<float, 3>, kMeasurementCount> yawRest_{};
-	std::array<std::array<int, 3>, kMeasurementCount> yawRestFrames_{};
-	void correctYawRest(Measurements &m, float yawDeg, bool learn, uint32_t heldBits) noexcept;
+	/* The person's own rest per pose bin (yaw and pitch each below -split, between, above +split), a running median per measurement. */
+	std::array<std::array<float, 9>, kMeasurementCount> yawRest_{}; /* bin = 3 * yaw bin + pitch bin; 4: facing */
+	std::array<std::array<int, 9>, kMeasurementCount> yawRestFrames_{};
+	void correctYawRest(Measurements &m, float yawDeg, float pitchDeg, bool learn, uint32_t heldBits) noexcept;
 	BlendshapeWeights speed_{}; /* the One Euro filter's low-passed dw/dt per weight, weight units per second */
 	std::array<int, 64> driveIndex_{};
 	/* Bilateral shapes as (left, right) blendshape indices; lateral mouth shapes */

@@ -124,6 +124,12 @@ FacePose compose(const FacePose &a, const FacePose &b)
 
 constexpr float kRadToDeg = 180.0f / std::numbers::pi_v<float>;
 
+/* The head's pitch as reported (the anchored pose), in degrees. */
+float headPitchDeg(const Track &t)
+{
+	return compose(t.rawPose, t.anchor).pitchRad() * kRadToDeg;
+}
+
 /* The head's yaw as reported (the anchored pose), in degrees: > 0 turns the subject's left side away. */
 float headYawDeg(const Track &t)
 {
@@ -1126,7 +1132,8 @@ std::unique_ptr<FacePipeline> FacePipeline::create(const FacePipelineOptions &op
 	m.stages[3] = std::make_unique<LambdaStage>(kFaceStageNames[3], us(400), m, [](Impl &s, FaceFrameContext &) {
 		for (auto &t : s.tracks)
 			if (t.active && t.measValid)
-				t.expr.update(t.meas, t.sampleW, t.heldMeasurements, headYawDeg(t), s.ctx.depth && t.poseValid && !t.degraded);
+				t.expr.update(t.meas, t.sampleW, t.heldMeasurements, headYawDeg(t), s.ctx.depth && t.poseValid && !t.degraded,
+					      headPitchDeg(t));
 	});
 	for (auto &s : m.stages)
 		if (s->configure(options.width, options.height) < 0)

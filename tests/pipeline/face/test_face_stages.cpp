@@ -557,7 +557,8 @@ TEST(Expression, TheWeightFilterDampsJitterAndFollowsAMove)
 
 /* ExpressionOptions::yawRest: a measurement that a turned face reads higher at rest (a neutral face's far
  * half-width, +0.5 of its prior span at +25 deg) is learnt as that side's rest and does not read as a
- * stretch, while a real stretch there still does. Without it the turned rest reads as the shape. */
+ * stretch, while a real stretch there still does. Without it the turned rest reads as the shape. The same
+ * holds for a pitched face. */
 TEST(Expression, APersonsOwnRestPerYawTakesAPoseBiasOut)
 {
 	const auto prior = ExpressionOptions::defaultMeasurementConfigs()[size_t(Measurement::HalfWidthL)].prior;
@@ -596,6 +597,18 @@ TEST(Expression, APersonsOwnRestPerYawTakesAPoseBiasOut)
 	EXPECT_GT(turnedNeutral[0], 0.1f);
 	EXPECT_LT(turnedNeutral[1], 0.05f);
 	EXPECT_GT(turnedStretch[1], 0.5f);
+	/* The bins are over pitch too: the same bias on a face pitched by 15 deg, facing the camera. */
+	ExpressionOptions o;
+	o.yawRest = true;
+	ExpressionEstimator e;
+	e.configure(o);
+	for (int round = 0; round < 3; ++round) {
+		for (int i = 0; i < 120; ++i)
+			e.update(rest, 0.9f, 0, 0.0f, true, 0.0f);
+		for (int i = 0; i < 120; ++i)
+			e.update(turned(0.0f), 0.9f, 0, 0.0f, true, 15.0f);
+	}
+	EXPECT_LT(e.weights()[stretch], 0.05f);
 }
 
 TEST(Expression, NoiseFloorKeepsAStillFaceNeutral)
