@@ -404,11 +404,11 @@ int analyze(int argc, char **argv)
 	app.add_option("--one-euro-speed-cutoff", options.expression.oneEuroDerivativeCutoffHz,
 		       "the weights' One Euro filter: cutoff (Hz) of the low-passed weight speed");
 	app.add_option("--yaw-rest", options.expression.yawRest,
-		       "true: the person's own rest per yaw bin corrects a turned face's measurements (session 11; off by default)");
+		       "true: the person's own rest per pose bin corrects a turned or pitched face's measurements (session 11; off by default)");
 	app.add_option("--yaw-rest-min-frames", options.expression.yawRestMinFrames,
-		       "frames the facing bin and a side's bin need before the per-yaw rest corrects that side");
+		       "frames the facing bin and the current pose's bin need before the per-pose rest corrects that pose");
 	app.add_option("--yaw-rest-pitch-split", options.expression.yawRestPitchSplitDeg,
-		       "the per-yaw rest's bins are over pitch too, split at this many degrees (0: yaw only)");
+		       "the per-pose rest's bins are over pitch too, split at this many degrees (0: yaw only)");
 	app.add_option("--measurement-smoothing", options.expression.measurementSmoothing, "EMA weight of the new measurement (1: none)");
 	app.add_option("--spike-median", options.expression.spikeMedian,
 		       "normalise the median of each measurement's last 3 frames (true/false; one frame of latency)");

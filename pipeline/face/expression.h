@@ -181,6 +181,9 @@ private:
 	void estimateRanges() noexcept;
 	/* raw_ into weights_: the fixed EMA or the One Euro filter (ExpressionOptions). */
 	void filterWeights() noexcept;
+	/* Learn this frame into the per-pose rests and subtract the current pose's difference from facing
+	 * (ExpressionOptions::yawRest). */
+	void correctYawRest(Measurements &m, float yawDeg, float pitchDeg, bool learn, uint32_t heldBits) noexcept;
 	/* Measurement i's raw value (or its hold) into normalised_[i]: noise, dead zone, eq. 8/9. */
 	void normalise(int i, float raw, bool held) noexcept;
 	/* A deviation d from measurement i's rest as a weight magnitude (eq. 8/9, the noise and fixed dead zones). */
@@ -205,7 +208,6 @@ private:
 	/* The person's own rest per pose bin (yaw and pitch each below -split, between, above +split), a running median per measurement. */
 	std::array<std::array<float, 9>, kMeasurementCount> yawRest_{}; /* bin = 3 * yaw bin + pitch bin; 4: facing */
 	std::array<std::array<int, 9>, kMeasurementCount> yawRestFrames_{};
-	void correctYawRest(Measurements &m, float yawDeg, float pitchDeg, bool learn, uint32_t heldBits) noexcept;
 	BlendshapeWeights speed_{}; /* the One Euro filter's low-passed dw/dt per weight, weight units per second */
 	std::array<int, 64> driveIndex_{};
 	/* Bilateral shapes as (left, right) blendshape indices; lateral mouth shapes */

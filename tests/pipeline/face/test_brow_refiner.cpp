@@ -432,6 +432,24 @@ LandmarkPoints refineFrames(LidRefiner &refiner, LidOffsets &offsets, int frames
 	return p;
 }
 
+/* 100 frames with both eyes open, then a wink of the left eye held for 90, with `lastBlink` as the
+ * estimator's weights during it. */
+struct HeldWink {
+	LidRefiner refiner;
+	float openMeanIed = 0.0f; /* the left eye's mean offset before the wink */
+	LidOffsets offsets;       /* after it */
+	LandmarkPoints last{};    /* the wink's last refined points */
+};
+
+HeldWink holdWink(const LidRefinerOptions &o, const std::array<float, 2> &lastBlink = {})
+{
+	HeldWink w{LidRefiner(o)};
+	refineFrames(w.refiner, w.offsets, 100, false);
+	w.openMeanIed = w.offsets.meanIed[1];
+	w.last = refineFrames(w.refiner, w.offsets, 90, true, lastBlink);
+	return w;
+}
+
 } /* namespace */
 
 /* A wink held for 3 s (90 frames, the left lid's edge 6 px = 0.25 ied below its open place): unclamped, the
@@ -443,12 +461,9 @@ TEST(LidRefiner, AClampedOffsetIsNotPulledByAHeldWink)
 		SCOPED_TRACE(testing::Message() << "clamp " << clampIed);
 		LidRefinerOptions o;
 		o.offsetGateIed = clampIed;
-		LidRefiner refiner(o);
-		LidOffsets offsets;
-		refineFrames(refiner, offsets, 100, false);
-		const float openMean = offsets.meanIed[1];
-		refineFrames(refiner, offsets, 90, true);
-		const float drift = std::fabs(offsets.meanIed[1] - openMean);
+		const HeldWink w = holdWink(o);
+		const LidOffsets &offsets = w.offsets;
+		const float drift = std::fabs(offsets.meanIed[1] - w.openMeanIed);
 		if (clampIed > 0.0f) {
 			EXPECT_LE(drift, 90 * o.offsetRate * clampIed + 1e-4f);
 		} else {
@@ -467,11 +482,10 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 		SCOPED_TRACE(testing::Message() << "closingBlinkWeight " << closing);
 		LidRefinerOptions o;
 		o.closingBlinkWeight = closing;
-		LidRefiner refiner(o);
-		LidOffsets offsets;
-		refineFrames(refiner, offsets, 100, false);
-		const float openMean = offsets.meanIed[1];
-		const LandmarkPoints p = refineFrames(refiner, offsets, 90, true, {0.0f, 0.8f});
+		HeldWink w = holdWink(o, {0.0f, 0.8f});
+		LidOffsets &offsets = w.offsets;
+		const float openMean = w.openMeanIed;
+		const LandmarkPoints &p = w.last;
 		if (closing > 0.0f) {
 			EXPECT_NEAR(offsets.meanIed[1], openMean, 1e-6f);
 			EXPECT_NEAR(p[43].y(), 98.0f + 6.0f, 0.35f); /* the wink still reads in full */
@@ -479,7 +493,7 @@ TEST(LidRefiner, AClosingEyeDoesNotTeachItsOffset)
 			EXPECT_GT(std::fabs(offsets.meanIed[1] - openMean), 0.05f);
 		}
 		EXPECT_NEAR(offsets.meanIed[0], 3.4f / 24.0f, 0.02f);
-		refineFrames(refiner, offsets, 1, true, {0.0f, 0.0f}); /* open again: the frames teach */
+		refineFrames(w.refiner, offsets, 1, true, {0.0f, 0.0f}); /* open again: the frames teach */
 		if (closing > 0.0f) {
 			EXPECT_NE(offsets.meanIed[1], openMean);
 		}
