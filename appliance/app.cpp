@@ -235,6 +235,11 @@ int App::run()
 	nextMetricsNs_ = lastMetricsNs_ + int64_t(config_.metrics.intervalS) * 1000 * kMs;
 	notifier_.status("starting");
 
+	/* The textfile's fsync() happens on a thread of its own, not in the loop that sends the watchdog
+	 * pings (a busy disk once held that loop 465 ms). Started before the main thread raises its priority,
+	 * so that the writer stays at normal priority. */
+	if (!config_.metrics.textfile.empty())
+		metricsWriter_ = std::make_unique<TextfileWriter>(config_.metrics.textfile);
 	/* The main thread sends the watchdog pings: under load it must not fall behind the frame path. */
 	setThreadRealtime(threadPriority(config_, ThreadRole::Main), "main");
 	running_.store(true);
@@ -311,6 +316,8 @@ int App::run()
 	stopThreads();
 	c_.source->stop();
 	writeMetrics(nowNs());
+	if (metricsWriter_)
+		metricsWriter_->flush(); /* the final numbers are on disk when run() returns */
 	writeFrameLog();
 	return status;
 }
@@ -458,8 +465,8 @@ void App::writeMetrics(int64_t nowNs)
 	metrics_.latency.reset();
 	lastMetricsFrames_ = frames;
 	lastMetricsNs_ = nowNs;
-	if (!config_.metrics.textfile.empty())
-		(void)writeFileAtomically(config_.metrics.textfile, formatPrometheus(metrics_, s)); /* logged */
+	if (metricsWriter_)
+		metricsWriter_->submit(formatPrometheus(metrics_, s));
 }
 
 std::vector<FrameRecord> App::frameRecords() const

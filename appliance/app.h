@@ -116,6 +116,7 @@ private:
 	Components c_;
 	ServiceNotifier notifier_;
 	Metrics metrics_;
+	std::unique_ptr<TextfileWriter> metricsWriter_; /* metrics.textfile; its own thread, started by run() */
 	ButtonDecoder decoder_;
 
 	Mailbox<SensorFrame> frames_;

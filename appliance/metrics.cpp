@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <fstream>
 #include <unistd.h>
+#include <utility>
 
 #include "appliance/log.h"
 
@@ -130,6 +131,71 @@ int writeFileAtomically(const std::string &path, const std::string &text)
 		return -err;
 	}
 	return 0;
+}
+
+TextfileWriter::TextfileWriter(std::string path) : path_(std::move(path))
+{
+	thread_ = std::thread([this] { run(); });
+}
+
+TextfileWriter::~TextfileWriter()
+{
+	flush();
+	{
+		std::lock_guard lock(mutex_);
+		stop_ = true;
+	}
+	wake_.notify_one();
+	thread_.join();
+}
+
+void TextfileWriter::submit(std::string text)
+{
+	{
+		std::lock_guard lock(mutex_);
+		superseded_ += hasPending_;
+		pending_ = std::move(text);
+		hasPending_ = true;
+	}
+	wake_.notify_one();
+}
+
+void TextfileWriter::flush()
+{
+	std::unique_lock lock(mutex_);
+	idle_.wait(lock, [this] { return !hasPending_ && !writing_; });
+}
+
+uint64_t TextfileWriter::written() const
+{
+	std::lock_guard lock(mutex_);
+	return written_;
+}
+
+uint64_t TextfileWriter::superseded() const
+{
+	std::lock_guard lock(mutex_);
+	return superseded_;
+}
+
+void TextfileWriter::run()
+{
+	std::unique_lock lock(mutex_);
+	for (;;) {
+		wake_.wait(lock, [this] { return hasPending_ || stop_; });
+		if (!hasPending_)
+			return;
+		std::string text = std::move(pending_);
+		hasPending_ = false;
+		writing_ = true;
+		lock.unlock();
+		(void)writeFileAtomically(path_, text); /* logged there */
+		lock.lock();
+		writing_ = false;
+		written_++;
+		if (!hasPending_)
+			idle_.notify_all();
+	}
 }
 
 uint64_t previousProcessStarts(const std::string &path)

@@ -2,8 +2,11 @@
 
 #include <array>
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "appliance/buttons.h"
 
@@ -64,6 +67,44 @@ std::string formatPrometheus(const Metrics &m, const MetricsSnapshot &s);
  * \return 0 or -errno
  */
 [[nodiscard]] int writeFileAtomically(const std::string &path, const std::string &text);
+
+/**
+ * \brief Writes one textfile (writeFileAtomically()) on its own thread, so the caller never waits on the
+ * disk: fsync() on a busy box can take hundreds of milliseconds, and the main loop that submits the metrics
+ * also sends the watchdog pings. The newest submitted text wins; a text replaced before it was written is
+ * counted in superseded(). \context submit(), flush(): one owner thread
+ */
+class TextfileWriter
+{
+public:
+	/** \brief Starts the thread (which inherits the caller's signal mask and scheduling policy). */
+	explicit TextfileWriter(std::string path);
+	/** \brief flush(), then joins the thread. */
+	~TextfileWriter();
+	TextfileWriter(const TextfileWriter &) = delete;
+	TextfileWriter &operator=(const TextfileWriter &) = delete;
+
+	/** \brief Hands `text` to the thread and returns without touching the disk. */
+	void submit(std::string text);
+	/** \brief Waits until everything submitted so far was written (or its failure logged). */
+	void flush();
+	/** \brief The number of writes that completed (failed ones included) and of texts never written. */
+	uint64_t written() const;
+	uint64_t superseded() const;
+	const std::string &path() const { return path_; }
+
+private:
+	void run();
+
+	const std::string path_;
+	mutable std::mutex mutex_;
+	std::condition_variable wake_;   /* the thread: text pending or stop */
+	std::condition_variable idle_;   /* flush(): nothing pending and no write in flight */
+	std::string pending_;
+	bool hasPending_ = false, writing_ = false, stop_ = false;
+	uint64_t written_ = 0, superseded_ = 0;
+	std::thread thread_;
+};
 
 /** \brief facekiosk_process_starts_total from a previous textfile at `path`, 0 when absent. */
 uint64_t previousProcessStarts(const std::string &path);

@@ -14,3 +14,7 @@ facekiosk_add_test(facekiosk-test-appliance-e2e-kinect SOURCES e2e_kinect_test.c
 	LABELS appliance TIMEOUT 300)
 set_tests_properties(facekiosk-test-appliance-e2e-kinect PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(facekiosk-test-appliance-e2e-kinect kinect-chain-recording facekiosk-emulator)
+
+# About 5 s: the watchdog pings go on while the metrics textfile's write is blocked.
+facekiosk_add_test(facekiosk-test-appliance-slow-disk SOURCES slow_disk_test.cpp
+	LIBS facekiosk_appliance_core facekiosk_appliance_test_support ${OpenCV_LIBS} LABELS appliance TIMEOUT 120)

@@ -1,12 +1,17 @@
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <cstring>
 #include <filesystem>
+#include <fcntl.h>
 #include <fstream>
+#include <future>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/stat.h>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 #include "appliance/display.h"
@@ -114,6 +119,69 @@ TEST(Metrics, PrometheusTextAndAtomicWrite)
 	EXPECT_EQ(previousProcessStarts(path), 4u);
 	EXPECT_EQ(previousProcessStarts((dir / "absent.prom").string()), 0u);
 	EXPECT_LT(writeFileAtomically((dir / "no/such/dir.prom").string(), text), 0);
+}
+
+namespace {
+
+std::string readAll(const std::string &path)
+{
+	std::ifstream in(path);
+	return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+} /* namespace */
+
+TEST(TextfileWriter, WritesTheNewestTextOnItsOwnThread)
+{
+	auto dir = facekiosk::test::makeTempDir("textfile");
+	const std::string path = (dir / "facekiosk.prom").string();
+	{
+		TextfileWriter writer(path);
+		writer.submit("one\n");
+		writer.flush();
+		EXPECT_EQ(readAll(path), "one\n");
+		writer.submit("two\n");
+		writer.submit("three\n");
+		writer.flush();
+		EXPECT_EQ(readAll(path), "three\n");
+		EXPECT_EQ(writer.written() + writer.superseded(), 3u);
+		writer.submit("last\n");
+	} /* the destructor writes what is still pending */
+	EXPECT_EQ(readAll(path), "last\n");
+	EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+}
+
+/* A disk that does not answer (here: the temporary file is a FIFO nobody reads, so open() blocks) must not
+ * hold the thread that submits: that thread sends the watchdog pings. */
+TEST(TextfileWriter, SubmitDoesNotWaitForABlockedDisk)
+{
+	auto dir = facekiosk::test::makeTempDir("textfile-blocked");
+	const std::string path = (dir / "facekiosk.prom").string();
+	ASSERT_EQ(mkfifo((path + ".tmp").c_str(), 0600), 0) << std::strerror(errno);
+	TextfileWriter writer(path);
+	auto submits = std::async(std::launch::async, [&] {
+		for (const char *text : {"first\n", "second\n", "third\n"})
+			writer.submit(text);
+	});
+	const bool returned = submits.wait_for(std::chrono::seconds(30)) == std::future_status::ready;
+	EXPECT_TRUE(returned) << "submit() waited for the blocked write";
+	EXPECT_EQ(writer.written(), 0u);
+
+	/* Unblock: read what the thread wrote into the FIFO, then the newest text lands in the file. */
+	int fd = open((path + ".tmp").c_str(), O_RDONLY | O_CLOEXEC);
+	ASSERT_GE(fd, 0);
+	std::string got;
+	char buf[64];
+	for (ssize_t n; (n = read(fd, buf, sizeof(buf))) > 0;)
+		got.append(buf, static_cast<std::size_t>(n));
+	close(fd);
+	EXPECT_TRUE(got == "first\n" || got == "second\n" || got == "third\n") << got;
+	/* fsync() refuses a FIFO: that write fails (logged), the next one makes a regular file. */
+	submits.wait();
+	writer.submit("after\n");
+	writer.flush();
+	EXPECT_EQ(readAll(path), "after\n");
+	EXPECT_EQ(writer.written() + writer.superseded(), 4u);
 }
 
 TEST(StateMachine, Transitions)
