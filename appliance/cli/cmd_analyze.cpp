@@ -488,6 +488,11 @@ int analyze(int argc, char **argv)
 		     "keep dlib's inner brow points on a turned face (the default searches their height at the person's own brow positions, session 8)");
 	app.add_option("--brow-anchor-frames", options.browAnchorFrames,
 		       "brow anchors: frames with depth whose brow points are averaged into the person's brow positions");
+	app.add_flag("!--no-person-head-reference", options.personHeadReference,
+		     "move a turned face's references towards the generic face's head-frame places (the default: the person's own, learnt facing the camera, session 12)");
+	app.add_option("--person-head-reference-frames", options.personHeadReferenceFrames,
+		       "person's head reference: frames facing the camera with depth whose landmarks are averaged into it")
+		->check(CLI::Range(1, 100000));
 	app.add_option("--brow-anchor-points", options.browAnchorPoints,
 		       "brow anchors: how many points of each brow, from its inner end, take the anchored search's height (1-5)")
 		->check(CLI::Range(1, 5));

@@ -67,6 +67,10 @@ struct Track {
 	 * (FacePipelineOptions::browAnchor). */
 	std::array<Eigen::Vector3f, BrowRefiner::kCount> browHeadM{};
 	int browHeadFrames = 0;
+	/* Every landmark's head-frame position, averaged over the person's first frames facing the camera
+	 * (FacePipelineOptions::personHeadReference). */
+	std::array<Eigen::Vector3f, kLandmarkCount> personHeadM{};
+	int personHeadFrames = 0;
 	float noseMeanXM = 0.0f; /* the frontalised nose tip's mean x (FacePipelineOptions::maxNoseOffPlaneM) */
 	int noseFrames = 0;
 	Landmarks lm;
@@ -272,6 +276,7 @@ struct FacePipeline::Impl {
 			t.lipOffsetFrames = {0, 0};
 			t.lidOffsets = LidOffsets{};
 			t.browHeadFrames = 0;
+			t.personHeadFrames = 0;
 			t.noseFrames = 0;
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
@@ -940,17 +945,23 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		t.degraded = false;
 		t.depthCoverage = 0.0f;
 		lifted = t.poseValid && liftWithDepth(t);
+		/* Only frames with depth at nearly every landmark teach the person's own places: nearer than the
+		 * Kinect's range the pose is biased by degrees, which would misplace them for the rest of the visit. */
+		const bool fullDepth =
+			lifted && depthReliability(t.depthCoverage, options.sampleCoverageMin, options.sampleCoverageFull) >= 1.0f;
 		if (!lifted) /* too many holes at the landmarks: fall back to the RGB-only pose for this frame */
 			t.degraded = true;
-		else if (t.browHeadFrames < options.browAnchorFrames &&
-			 depthReliability(t.depthCoverage, options.sampleCoverageMin, options.sampleCoverageFull) >= 1.0f) {
-			/* Only frames with depth at nearly every landmark: nearer than the Kinect's range the pose
-			 * is biased by degrees, which would misplace the brows' positions for the rest of the visit. */
+		else if (t.browHeadFrames < options.browAnchorFrames && fullDepth) {
 			const float k = 1.0f / float(++t.browHeadFrames);
 			for (int i = 0; i < BrowRefiner::kCount; ++i) {
 				Eigen::Vector3f &m = t.browHeadM[size_t(i)];
 				m += k * (t.lm.headM[size_t(BrowRefiner::kFirst + i)] - m);
 			}
+		}
+		if (fullDepth && t.personHeadFrames < options.personHeadReferenceFrames && t.mouth.yawWeight <= 0.0f) {
+			const float k = 1.0f / float(++t.personHeadFrames);
+			for (size_t i = 0; i < kLandmarkCount; ++i)
+				t.personHeadM[i] += k * (t.lm.headM[i] - t.personHeadM[i]);
 		}
 	} else {
 		const PixelRect roi = t.haveFace ? expand(t.faceBox, 0.5f, w, h) : PixelRect{0, 0, w, h};
@@ -984,7 +995,12 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		}
 		normaliser = t.innerEyeM;
 	}
-	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions, t.mouth);
+	/* The person's own references once learnt, on frames posed from depth (the PnP pose's head frame is
+	 * the generic face's). */
+	const bool own = options.personHeadReference && lifted && options.personHeadReferenceFrames > 0 &&
+			 t.personHeadFrames >= options.personHeadReferenceFrames;
+	t.measValid = computeMeasurements(t.lm, &t.meas, normaliser, options.definitions, t.mouth,
+					  own ? &t.personHeadM : nullptr);
 	if (t.measValid)
 		correctBias(t, normaliser > 0.0f ? normaliser : innerEyeDistanceM(t.lm));
 	const Eigen::Matrix3f R = t.rawPose.rotation * t.anchor.rotation;

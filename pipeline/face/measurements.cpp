@@ -10,7 +10,8 @@ float innerEyeDistanceM(const Landmarks &lm) noexcept
 }
 
 bool computeMeasurements(const Landmarks &lm, Measurements *out, float normaliserM,
-			 const MeasurementDefinitions &defs, MouthState mouth) noexcept
+			 const MeasurementDefinitions &defs, MouthState mouth,
+			 const std::array<Eigen::Vector3f, kLandmarkCount> *personHeadM) noexcept
 {
 	/* Frontal-plane coordinates: depth noise along the head's z stays out of the measurements. */
 	auto P = [&](int i) { return Eigen::Vector2f(lm.headM[i].x(), lm.headM[i].y()); };
@@ -35,9 +36,15 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	 * the nose bridge (27), not the eye corners: dlib drags the eye corners down when the eyes close, which
 	 * read as raised brows on every blink. */
 	const auto &g = genericFace68();
-	/* A nose reference moved by `weight` towards its generic-face value on a turned face (the weights'
+	/* Where a turned face's mouth, lid and nose references go: the person's own head-frame places facing
+	 * the camera, so that turning moves them by what dlib does at the turn alone; the generic face's moved
+	 * them by the person's difference from it too, a different rest at every yaw for every face (session
+	 * 12). The brows keep the generic face's: with the person's own, three calibration faces' brows gained
+	 * and one lost as much, and head_pose's neutral face read browInnerUp_R 0.49 (docs/ACCURACY.md). */
+	const auto &own = personHeadM ? *personHeadM : g;
+	/* A nose reference moved by `weight` towards its head-frame value on a turned face (the weights'
 	 * comment in MeasurementDefinitions). */
-	auto towardsHead = [&](float nose, float generic, float weight) { return nose + weight * mouth.yawWeight * (generic - nose); };
+	auto towardsHead = [&](float nose, float head, float weight) { return nose + weight * mouth.yawWeight * (head - nose); };
 	float bridge = P(27).y();
 	if (defs.browRigidReference) {
 		const float k = defs.browNoseTipWeight;
@@ -60,7 +67,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* dlib moves the lower lids and corners of both eyes when one closes: the upper lid alone, against the
 	 * nose bridge below the brows, follows one eye (eyeBlink_R r(meas) 0.87 -> 0.94, docs/ACCURACY.md). */
 	if (defs.upperLidFromBridge) {
-		const float lidRef = towardsHead(P(28).y(), g[28].y(), defs.lidHeadWeight);
+		const float lidRef = towardsHead(P(28).y(), own[28].y(), defs.lidHeadWeight);
 		set(Measurement::EyelidL, 0.5f * (P(43).y() + P(44).y()) - lidRef);
 		set(Measurement::EyelidR, 0.5f * (P(37).y() + P(38).y()) - lidRef);
 	} else {
@@ -69,24 +76,24 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	}
 	set(Measurement::NostrilL, P(42).y() - P(35).y());
 	set(Measurement::NostrilR, P(39).y() - P(31).y());
-	/* The head-frame references are the generic face's own values, so that its neutral face measures the
-	 * same either way (the priors stay). */
+	/* The head-frame references are the person's own values (else the generic face's), so that a neutral
+	 * face measures the same either way (the priors stay). */
 	const float head = defs.mouthHeadAtYawOnly ? mouth.yawWeight : 1.0f;
 	auto cornerRef = [&](float refined) {
 		const float line = lipLine.y();
 		if (!defs.cornerFromHead)
 			return line;
 		const float k = defs.cornerJawFactor + refined * (defs.refinedCornerJawFactor - defs.cornerJawFactor);
-		const float height = 0.66f * g[62].y() + 0.34f * g[66].y() + k * ((g[62].y() - g[66].y()) - dist(62, 66));
+		const float height = 0.66f * own[62].y() + 0.34f * own[66].y() + k * ((own[62].y() - own[66].y()) - dist(62, 66));
 		return line + head * (height - line);
 	};
 	set(Measurement::CornerL, cornerRef(mouth.refinedWeight[0]) - P(54).y());
 	set(Measurement::CornerR, cornerRef(mouth.refinedWeight[1]) - P(48).y());
-	const float midX = defs.halfWidthFromHead ? P(33).x() + head * (g[33].x() - P(33).x()) : P(33).x();
+	const float midX = defs.halfWidthFromHead ? P(33).x() + head * (own[33].x() - P(33).x()) : P(33).x();
 	set(Measurement::HalfWidthL, P(54).x() - midX);
 	set(Measurement::HalfWidthR, midX - P(48).x());
 	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());
-	const float noseBase = towardsHead(P(33).y(), g[33].y(), defs.upperLipHeadWeight);
+	const float noseBase = towardsHead(P(33).y(), own[33].y(), defs.upperLipHeadWeight);
 	set(Measurement::UpperLipL, noseBase - P(52).y());
 	set(Measurement::UpperLipR, noseBase - P(50).y());
 	return true;

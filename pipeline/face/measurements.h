@@ -121,10 +121,14 @@ struct MouthState {
 /**
  * \brief Compute the measurements from landmarks in the head frame, divided by `normaliserM` when it is > 0
  * (the person's typical inner eye corner distance), else by this frame's |p39 - p42|. `mouth`: the corner
- * refinement and yaw (the default: dlib's corners, facing the camera). \return false if degenerate
+ * refinement and yaw (the default: dlib's corners, facing the camera). `personHeadM`: the person's own
+ * head-frame landmarks facing the camera (FacePipelineOptions::personHeadReference), which a turned face's
+ * references move towards in place of the generic face's; nullptr: the generic face. \return false if
+ * degenerate
  */
 bool computeMeasurements(const Landmarks &landmarks, Measurements *out, float normaliserM = 0.0f,
-			 const MeasurementDefinitions &definitions = {}, MouthState mouth = {}) noexcept;
+			 const MeasurementDefinitions &definitions = {}, MouthState mouth = {},
+			 const std::array<Eigen::Vector3f, kLandmarkCount> *personHeadM = nullptr) noexcept;
 
 /** \brief This frame's inner eye corner distance |p39 - p42| in the frontal plane, metres. */
 float innerEyeDistanceM(const Landmarks &landmarks) noexcept;

@@ -216,6 +216,38 @@ TEST_P(AnotherFace, StillReadsTheJawTheBlinksAndTheSmiles)
 
 INSTANTIATE_TEST_SUITE_P(FaceAccuracy, AnotherFace, ::testing::Values(0.7, -1.2, 1.8, -0.4));
 
+/* A turned face's mouth references are the person's own places facing the camera
+ * (FacePipelineOptions::personHeadReference, session 12). Identity 0.7 faces the camera for 2.6 s (the
+ * references need 30 frames), turns to 25 deg and holds still, neutral throughout: with the generic face's
+ * references its corners and upper lip moved by the face's difference from it (on cal_crosstalk_a the
+ * turned neutral face read mouthFrown 1.0). */
+TEST(FaceAccuracy, ATurnedNeutralFaceOfAnotherShapeKeepsItsMouthNeutral)
+{
+	constexpr const char *kJson = R"({"seed": 12, "duration_s": 6.0, "fps": 15, "people": [{"id": 1, "identity": 0.7,
+	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0}, "weights": {"jawOpen": 0}},
+	{"t": 2.6, "pose": {"yaw": 0}}, {"t": 3.6, "pose": {"yaw": 25}}]}]})";
+	auto mouthMax = [&](bool own) {
+		FacePipelineOptions options;
+		options.personHeadReference = own;
+		const ScenarioRun r = runScenario(kJson, 3.6, options,
+						  {Channel("mouthFrown_L"), Channel("mouthFrown_R"), Channel("mouthSmile_L"),
+						   Channel("mouthSmile_R"), Channel("mouthUpperUp_L"), Channel("mouthUpperUp_R")});
+		EXPECT_GE(r.found, r.scored - 1);
+		double most = 0.0;
+		const char *which = "";
+		for (const Channel &c : r.channels)
+			for (float e : c.estimate)
+				if (e > most)
+					most = e, which = c.name;
+		std::printf("own references %s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n",
+			    own ? "on " : "off", most, which, r.scored);
+		return most;
+	};
+	const double own = mouthMax(true), generic = mouthMax(false);
+	EXPECT_LE(own, 0.1);
+	EXPECT_GE(generic - own, 0.2) << "the person's own references are what keep the mouth neutral";
+}
+
 class TurnedFromTheStart : public ::testing::TestWithParam<int>
 {
 };

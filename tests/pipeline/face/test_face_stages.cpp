@@ -292,6 +292,33 @@ TEST(Measurements, NormalisedByInnerEyeDistance)
 	EXPECT_NEAR(open[size_t(Measurement::MouthOpen)] - m[size_t(Measurement::MouthOpen)], 0.02f / w, 1e-4f);
 }
 
+/* A face whose mouth and nose base sit 3 mm lower than the generic face's (session 12): turned (the
+ * head-frame references in full), it measures as it does facing the camera only against its own places. */
+TEST(Measurements, ATurnedFaceIsMeasuredAgainstItsOwnPlaces)
+{
+	Landmarks lm = frontalLandmarks(0.0f);
+	for (int i = 31; i < kLandmarkCount; ++i)
+		if (i < 36 || i >= 48)
+			lm.headM[size_t(i)].y() -= 0.003f;
+	const std::array<Eigen::Vector3f, kLandmarkCount> own = lm.headM;
+	MeasurementDefinitions defs;
+	MouthState facing, turned;
+	turned.yawWeight = 1.0f;
+	Measurements front{}, generic{}, personal{};
+	ASSERT_TRUE(computeMeasurements(lm, &front, 0.0f, defs, facing));
+	ASSERT_TRUE(computeMeasurements(lm, &generic, 0.0f, defs, turned));
+	ASSERT_TRUE(computeMeasurements(lm, &personal, 0.0f, defs, turned, &own));
+	const float ied = innerEyeDistanceM(lm);
+	for (Measurement k : {Measurement::CornerL, Measurement::CornerR, Measurement::UpperLipL, Measurement::UpperLipR,
+			      Measurement::HalfWidthL, Measurement::HalfWidthR, Measurement::EyelidL}) {
+		EXPECT_NEAR(personal[size_t(k)], front[size_t(k)], 1e-5f) << int(k);
+	}
+	/* Against the generic face's places the corners read 3 mm lower turned than facing (a frown), and the
+	 * upper lip 3 mm further below the nose. */
+	EXPECT_NEAR(generic[size_t(Measurement::CornerL)] - front[size_t(Measurement::CornerL)], 0.003f / ied, 2e-4f);
+	EXPECT_NEAR(generic[size_t(Measurement::UpperLipL)] - front[size_t(Measurement::UpperLipL)], 0.003f / ied, 2e-4f);
+}
+
 namespace {
 
 /* 10 s of a person: mostly neutral, opening the mouth now and then. */
