@@ -39,8 +39,9 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* Where a turned face's mouth, lid and nose references go: the person's own head-frame places facing
 	 * the camera, so that turning moves them by what dlib does at the turn alone; the generic face's moved
 	 * them by the person's difference from it too, a different rest at every yaw for every face (session
-	 * 12). The brows keep the generic face's: with the person's own, three calibration faces' brows gained
-	 * and one lost as much, and head_pose's neutral face read browInnerUp_R 0.49 (docs/ACCURACY.md). */
+	 * 12). The brows' reference takes the person's own sideways place and the generic face's height: with
+	 * the person's own height too, three calibration faces' brows gained and one lost as much, and
+	 * head_pose's neutral face read browInnerUp_R 0.49 (docs/ACCURACY.md). */
 	const auto &own = personHeadM ? *personHeadM : g;
 	/* A nose reference moved by `weight` towards its head-frame value on a turned face (the weights'
 	 * comment in MeasurementDefinitions). */
@@ -53,7 +54,7 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	/* On a turned face the nose wanders against the brows (MeasurementDefinitions::browHeadWeight, and
 	 * browFarHeadWeight for the far brow). */
 	auto reference = [&](float weight) {
-		return Eigen::Vector2f(towardsHead(P(27).x(), g[27].x(), weight), towardsHead(bridge, g[27].y(), weight));
+		return Eigen::Vector2f(towardsHead(P(27).x(), own[27].x(), weight), towardsHead(bridge, g[27].y(), weight));
 	};
 	const Eigen::Vector2f nearRef = reference(defs.browHeadWeight), farRef = reference(defs.browFarHeadWeight);
 	const Eigen::Vector2f &refL = mouth.farSide > 0 ? farRef : nearRef, &refR = mouth.farSide < 0 ? farRef : nearRef;
