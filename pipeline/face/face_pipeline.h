@@ -95,10 +95,10 @@ struct FacePipelineOptions {
 	/* On a turned face the references of the mouth, the lids, the upper lip and the brows move towards
 	 * head-frame places (MeasurementDefinitions): the person's own, their head-frame landmarks averaged over
 	 * their first personHeadReferenceFrames frames facing the camera (yaw within LipRefinerOptions::startDeg)
-	 * with depth at nearly every landmark; before that, and false: the generic face's, which differ from
-	 * every other face by its shape, so that turning read as an expression (a neutral face at 25 deg:
-	 * mouthFrown 1.0 on identity 0.7; docs/ACCURACY.md, session 12). The brows' reference takes the person's
-	 * sideways place and keeps the generic face's height. With depth only. */
+	 * with depth at nearly every landmark, not held; before that, and false: the generic face's, which
+	 * differ from every other face by its shape, so that turning read as an expression (a neutral face at
+	 * 25 deg: mouthFrown 1.0 on identity 0.7; docs/ACCURACY.md, session 12). The brows' reference takes the
+	 * person's sideways place and keeps the generic face's height. With depth only. */
 	bool personHeadReference = true;
 	int personHeadReferenceFrames = 30;
 	/* With depth, a frame whose frontalised nose tip (p30) lies farther than this sideways from the person's
