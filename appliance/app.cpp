@@ -236,8 +236,8 @@ int App::run()
 	notifier_.status("starting");
 
 	/* The textfile's fsync() happens on a thread of its own, not in the loop that sends the watchdog
-	 * pings (a busy disk once held that loop 465 ms). Started before the main thread raises its priority,
-	 * so that the writer stays at normal priority. */
+	 * pings (docs/threading.md: a 465 ms gap between pings in CI). Started before the main thread raises
+	 * its priority, so that the writer stays at normal priority. */
 	if (!config_.metrics.textfile.empty())
 		metricsWriter_ = std::make_unique<TextfileWriter>(config_.metrics.textfile);
 	/* The main thread sends the watchdog pings: under load it must not fall behind the frame path. */

@@ -91,7 +91,6 @@ public:
 	/** \brief The number of writes that completed (failed ones included) and of texts never written. */
 	uint64_t written() const;
 	uint64_t superseded() const;
-	const std::string &path() const { return path_; }
 
 private:
 	void run();

@@ -959,8 +959,8 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 			}
 		}
 		/* Nor does a held frame (an occluder, one of dlib's jumps). */
-		if (fullDepth && !t.heldMeasurements && t.personHeadFrames < options.personHeadReferenceFrames &&
-		    t.mouth.yawWeight <= 0.0f) {
+		if (options.personHeadReference && fullDepth && !t.heldMeasurements &&
+		    t.personHeadFrames < options.personHeadReferenceFrames && t.mouth.yawWeight <= 0.0f) {
 			const float k = 1.0f / float(++t.personHeadFrames);
 			for (size_t i = 0; i < kLandmarkCount; ++i)
 				t.personHeadM[i] += k * (t.lm.headM[i] - t.personHeadM[i]);

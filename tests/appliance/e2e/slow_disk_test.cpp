@@ -1,7 +1,8 @@
 /*
- * The main loop sends the watchdog pings and submits the metrics textfile. A disk that does not answer
- * (fsync() on a busy box took 465 ms once in CI) must not hold the pings: here the textfile's temporary file
- * is a FIFO nobody reads, so the write blocks for as long as the test wants.
+ * The main loop sends the watchdog pings and submits the metrics textfile. A disk that does not answer must
+ * not hold the pings (docs/threading.md: a 465 ms gap between pings in CI, when that write was the loop's only
+ * call that could block): here the textfile's temporary file is a FIFO nobody reads, so the write blocks for
+ * as long as the test wants.
  */
 #include <cerrno>
 #include <chrono>
