@@ -141,12 +141,15 @@ std::vector<ControlTemplate> authoredTemplates()
 	/* The corner pulled out, up and back, the lips near it following less, the middle of the lower lip
 	 * held (a smile reads by the corners rising above the middle), the lips parting a little over the
 	 * upper teeth, the cheek and the lower lid lifted. */
-	/* Session 6: the corners rise further (0.125) and the points between move out less (53/55/63/65
-	 * 0.018-0.014, were 0.030-0.024): the whole mouth stretching read as a wide thin slot. */
-	t.push_back(shape("mouthSmile_L", {{54, 0.070f, 0.125f, -0.075f}, {64, 0.062f, 0.114f, -0.065f}, {53, 0.018f, 0.060f, -0.030f},
-					   {55, 0.016f, 0.036f, -0.028f}, {63, 0.016f, 0.048f, -0.026f}, {65, 0.014f, 0.008f, -0.026f},
-					   {52, 0.006f, 0.022f, -0.006f}, {51, 0, 0.010f, 0}, {50, -0.004f, 0.007f, 0}, {56, 0.005f, 0, 0},
-					   {62, 0.002f, 0.016f, 0}, {66, 0, -0.010f, 0},
+	/* Session 6: the corners rose further (0.125) and the points between moved out less: the whole
+	 * mouth stretching read as a wide thin slot. Session 13: that corner, 11 mm up on ada, bent the
+	 * mouth into a V (a grin). The corner rises 0.095; the lips between rise and move out with it
+	 * along an arc, the upper lip's border as far as its inner line (the lip stays full), and the
+	 * lower lip's middle drops a little, so the mouth is a crescent over the upper teeth. */
+	t.push_back(shape("mouthSmile_L", {{54, 0.072f, 0.095f, -0.075f}, {64, 0.064f, 0.087f, -0.065f}, {53, 0.034f, 0.064f, -0.030f},
+					   {55, 0.030f, 0.040f, -0.028f}, {63, 0.030f, 0.040f, -0.026f}, {65, 0.028f, 0.018f, -0.026f},
+					   {52, 0.010f, 0.040f, -0.006f}, {51, 0, 0.016f, 0}, {50, -0.004f, 0.012f, 0}, {56, 0.012f, -0.008f, 0},
+					   {57, 0, -0.012f, 0}, {62, 0.002f, 0.010f, 0}, {66, 0, -0.018f, 0},
 					   {12, 0.010f, 0.030f, 0.012f}, {13, 0.008f, 0.028f, 0.014f}, {14, 0.004f, 0.018f, 0.008f},
 					   {46, 0, 0.010f, 0.002f}, {47, 0, 0.010f, 0.002f}, {35, 0.006f, 0.010f, 0}}));
 	t.push_back(shape("mouthStretch_L", {{54, 0.040f, -0.020f, -0.012f}, {64, 0.035f, -0.018f, -0.010f}, {55, 0.015f, -0.025f, 0},

@@ -78,16 +78,18 @@ void sculptSmile(Avatar &a, const std::string &shapeName, double sign, double fo
 		 * out of the silhouette. A little more lift instead. */
 		d[v][1] += static_cast<float>(0.040 * f * apple);
 		d[v][2] += static_cast<float>(0.030 * f * apple);
-		/* The fold: the cheek beside it bunches forward over a narrow groove (across > 0 is the cheek's
+		/* The fold: the cheek beside it bunches forward over a groove (across > 0 is the cheek's
 		 * side), faded in from the wing and out beyond the corner. Without it the smile did not read
-		 * from the cheeks and the lower cheek looked flat in front. */
+		 * from the cheeks and the lower cheek looked flat in front. Session 13: the pad rises over
+		 * 0.10 face sizes (was 0.05) to 0.018 (was 0.022) over a wider, shallower groove (0.004 back
+		 * over 0.030, was 0.006 over 0.020): the crease drew a sharp dark line on the shaded side. */
 		const double rx = x - foldX0, ry = y - foldY0;
 		const double along = (rx * foldUx + ry * foldUy) / foldLen, across = (ry * foldUx - rx * foldUy) / f;
 		const double fade = smooth01(0.05, 0.30, along) * (1 - smooth01(0.85, 1.20, along));
 		if (fade > 0) {
-			const double pad = smooth01(0.0, 0.05, across) * std::exp(-0.5 * std::pow(std::max(0.0, across - 0.05) / 0.09, 2));
-			const double groove = std::exp(-0.5 * std::pow(across / 0.020, 2));
-			d[v][2] += static_cast<float>(fold * side * fade * f * (0.022 * pad - 0.006 * groove));
+			const double pad = smooth01(-0.01, 0.09, across) * std::exp(-0.5 * std::pow(std::max(0.0, across - 0.09) / 0.09, 2));
+			const double groove = std::exp(-0.5 * std::pow(across / 0.030, 2));
+			d[v][2] += static_cast<float>(fold * side * fade * f * (0.018 * pad - 0.004 * groove));
 		}
 		/* The upper lip a little taller (session 8): the smile stretched it into a thin line, and
 		 * the mouth's corners read as smeared points. Its border rises, the meeting line stays. */
@@ -145,7 +147,18 @@ std::optional<Avatar> buildDefaultAvatar(const std::string &name)
 	o.name = name;
 	o.source = "procedural:" + name;
 	std::string error;
-	auto a = buildAvatar(head.mesh, head.landmarks, defaultControlTemplates(), o, &error);
+	/* Session 13: pip's mouth is 0.39 face sizes wide, ada's 0.53, and the templates' moves are in
+	 * face sizes: the same smile widened pip's small mouth by a third and bent it into a V. Her
+	 * smile's moves at the lips are 0.75 of the template's. */
+	const float smileScale = name == "pip" ? 0.75f : 1.0f;
+	std::vector<ControlTemplate> templates = defaultControlTemplates();
+	for (ControlTemplate &t : templates)
+		if (t.name == "mouthSmile_L" || t.name == "mouthSmile_R")
+			for (ControlMove &m : t.moves)
+				if (m.landmark >= 48)
+					for (float &c : m.offset)
+						c *= smileScale;
+	auto a = buildAvatar(head.mesh, head.landmarks, templates, o, &error);
 	if (!a) {
 		log().error("default avatar {}: {}", name, error);
 		return a;
