@@ -490,6 +490,11 @@ int analyze(int argc, char **argv)
 		       "brow anchors: frames with depth whose brow points are averaged into the person's brow positions");
 	app.add_flag("!--no-person-head-reference", options.personHeadReference,
 		     "move a turned face's references towards the generic face's head-frame places (the default: the person's own, learnt facing the camera, session 12)");
+	app.add_option("--person-reference-max-mouth-weight", options.personReferenceMaxMouthWeight,
+		       "person's places: learnt only on frames whose mouth and jaw weights are all at most this (1: every frame; session 13)")
+		->check(CLI::Range(0.0, 1.0));
+	app.add_option("--person-mouth-depth", options.personMouthDepth,
+		       "lift the mouth landmarks with the person's own depth there, learnt with their places, and use the pose-bias table's mouth rows fitted on that lift (default false; session 13)");
 	app.add_option("--person-head-reference-frames", options.personHeadReferenceFrames,
 		       "person's head reference: frames facing the camera with depth whose landmarks are averaged into it")
 		->check(CLI::Range(1, 100000));

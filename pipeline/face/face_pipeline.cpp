@@ -25,6 +25,9 @@ namespace {
 constexpr int kMaxRegions = 16;
 constexpr float kFaceWidthM = 0.15f; /* ear-to-ear width of the face box dlib's detector draws, roughly */
 
+constexpr int kFirstMouthLandmark = 48;
+constexpr size_t kMouthLandmarks = kLandmarkCount - kFirstMouthLandmark;
+
 struct Track {
 	bool active = false;
 	bool seen = false; /* has produced a pose or landmarks at least once */
@@ -71,6 +74,11 @@ struct Track {
 	 * (FacePipelineOptions::personHeadReference). */
 	std::array<Eigen::Vector3f, kLandmarkCount> personHeadM{};
 	int personHeadFrames = 0;
+	/* Each mouth landmark's (48-67) head-frame depth from the Kinect less the generic face's, averaged over
+	 * the same frames, and how many had depth there (FacePipelineOptions::personMouthDepth). */
+	std::array<float, kMouthLandmarks> personMouthDepthM{};
+	std::array<int, kMouthLandmarks> personMouthDepthFrames{};
+	bool ownMouthDepth = false; /* this frame was lifted with them */
 	float noseMeanXM = 0.0f; /* the frontalised nose tip's mean x (FacePipelineOptions::maxNoseOffPlaneM) */
 	int noseFrames = 0;
 	Landmarks lm;
@@ -127,6 +135,17 @@ FacePose compose(const FacePose &a, const FacePose &b)
 }
 
 constexpr float kRadToDeg = 180.0f / std::numbers::pi_v<float>;
+
+/* No mouth or jaw weight above maxWeight (the last frame's output; 1: any). */
+bool mouthAtRest(const BlendshapeWeights &w, float maxWeight) noexcept
+{
+	if (maxWeight >= 1.0f)
+		return true;
+	for (size_t i = 0; i < kBlendshapeCount; ++i)
+		if ((kBlendshapeNames[i].starts_with("mouth") || kBlendshapeNames[i] == "jawOpen") && w[i] > maxWeight)
+			return false;
+	return true;
+}
 
 /* The head's pitch as reported (the anchored pose), in degrees. */
 float headPitchDeg(const Track &t)
@@ -277,6 +296,7 @@ struct FacePipeline::Impl {
 			t.lidOffsets = LidOffsets{};
 			t.browHeadFrames = 0;
 			t.personHeadFrames = 0;
+			t.personMouthDepthFrames = {};
 			t.noseFrames = 0;
 			t.expr.reset(); /* a new person: the sample sets start from the population prior */
 			return &t;
@@ -301,6 +321,8 @@ struct FacePipeline::Impl {
 	void refineAnchorBySymmetry(Track &t) noexcept;
 	bool liftWithPnp(Track &t) noexcept;
 	void correctBias(Track &t, float innerEyeM) const noexcept;
+	/* One frame's Kinect depth at the mouth landmarks into the person's offsets from the generic face. */
+	void learnMouthDepth(Track &t) const noexcept;
 	void detectNewFacesRgb() noexcept;
 	void fixSelection() noexcept;
 };
@@ -755,10 +777,20 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 	const FacePose posed = compose(t.rawPose, t.anchor);
 	const FacePose head = inverse(posed);
 	const auto &face = genericFace68();
+	/* The person's own mouth depth once their places are learnt (options.personMouthDepth), where at least
+	 * half of those frames had depth at the landmark. */
+	const int placeFrames = options.personHeadReferenceFrames;
+	t.ownMouthDepth = options.personMouthDepth && options.personHeadReference && options.liftOnModel && placeFrames > 0 &&
+			  t.personHeadFrames >= placeFrames;
 	for (int i = 0; i < kLandmarkCount; ++i) {
 		Eigen::Vector3f cam = t.cameraM[size_t(i)];
-		if (options.liftOnModel) /* along the landmark's ray to the posed generic face */
-			cam *= (posed.rotation * face[size_t(i)] + posed.translationM).z() / cam.z();
+		if (options.liftOnModel) { /* along the landmark's ray to the posed generic face */
+			Eigen::Vector3f onFace = face[size_t(i)];
+			if (const size_t m = size_t(i - kFirstMouthLandmark);
+			    t.ownMouthDepth && i >= kFirstMouthLandmark && 2 * t.personMouthDepthFrames[m] >= placeFrames)
+				onFace.z() += t.personMouthDepthM[m];
+			cam *= (posed.rotation * onFace + posed.translationM).z() / cam.z();
+		}
 		t.lm.headM[size_t(i)] = head.rotation * cam + head.translationM;
 	}
 	/* dlib's fit of a turned face jumps to another state now and then, for a frame or a few: its nose tip
@@ -776,6 +808,21 @@ bool FacePipeline::Impl::liftWithDepth(Track &t) noexcept
 		}
 	}
 	return true;
+}
+
+void FacePipeline::Impl::learnMouthDepth(Track &t) const noexcept
+{
+	constexpr float kMaxOffsetM = 0.02f; /* a depth window on the background or a hand, not the mouth */
+	const FacePose head = inverse(compose(t.rawPose, t.anchor));
+	const auto &face = genericFace68();
+	for (size_t m = 0; m < kMouthLandmarks; ++m) {
+		const size_t i = kFirstMouthLandmark + m;
+		if (!t.cameraValid[i])
+			continue;
+		const float dz = (head.rotation * t.cameraM[i] + head.translationM).z() - face[i].z();
+		if (std::fabs(dz) < kMaxOffsetM)
+			t.personMouthDepthM[m] += (dz - t.personMouthDepthM[m]) / float(++t.personMouthDepthFrames[m]);
+	}
 }
 
 void FacePipeline::Impl::updateAnchor(Track &t) noexcept
@@ -924,7 +971,9 @@ void FacePipeline::Impl::correctBias(Track &t, float innerEyeM) const noexcept
 	const FacePose head = compose(t.pose, t.anchor);
 	const float z = head.translationM.z();
 	const float iedPx = z > 0.1f ? innerEyeM * options.intrinsics.fx / z : 0.0f;
-	correctPoseBias(&t.meas, head.yawRad() * kRadToDeg, head.pitchRad() * kRadToDeg, iedPx, options.poseBias);
+	PoseBiasOptions bias = options.poseBias;
+	bias.ownMouthDepth = t.ownMouthDepth;
+	correctPoseBias(&t.meas, head.yawRad() * kRadToDeg, head.pitchRad() * kRadToDeg, iedPx, bias);
 }
 
 void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
@@ -932,6 +981,7 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 	t.faceFound = false;
 	t.measValid = false;
 	t.heldMeasurements = 0;
+	t.ownMouthDepth = false; /* set by liftWithDepth() */
 	const int w = ctx.frame->width, h = ctx.frame->height;
 	bool lifted = false;
 	if (ctx.depth) {
@@ -960,10 +1010,13 @@ void FacePipeline::Impl::landmarkTrack(Track &t) noexcept
 		}
 		/* Nor does a held frame (an occluder, one of dlib's jumps). */
 		if (options.personHeadReference && fullDepth && !t.heldMeasurements &&
-		    t.personHeadFrames < options.personHeadReferenceFrames && t.mouth.yawWeight <= 0.0f) {
+		    t.personHeadFrames < options.personHeadReferenceFrames && t.mouth.yawWeight <= 0.0f &&
+		    mouthAtRest(t.expr.weights(), options.personReferenceMaxMouthWeight)) {
 			const float k = 1.0f / float(++t.personHeadFrames);
 			for (size_t i = 0; i < kLandmarkCount; ++i)
 				t.personHeadM[i] += k * (t.lm.headM[i] - t.personHeadM[i]);
+			if (options.personMouthDepth)
+				learnMouthDepth(t);
 		}
 	} else {
 		const PixelRect roi = t.haveFace ? expand(t.faceBox, 0.5f, w, h) : PixelRect{0, 0, w, h};

@@ -51,15 +51,34 @@ constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = 
 	{{0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f, 0.00000f}}, /* upperLipR */
 }};
 
-constexpr uint32_t maskOf(const decltype(kTable) &t)
+/*
+ * The mouth's rows for a frame lifted with the person's own mouth depth (FacePipelineOptions::personMouthDepth;
+ * session 13): the same fit (fit_pose_bias.py, the same six renders) on that lift, the other rows as above.
+ * On it the half widths' bias is alike across faces and passes the held-out test (gain +0.32 / +0.24); the
+ * corners and upper lips still do not, and stay uncorrected. docs/ACCURACY.md, "Session 13 result".
+ */
+struct MouthRow {
+	Measurement measurement;
+	std::array<float, kTermCount> terms;
+};
+constexpr std::array<MouthRow, 6> kOwnMouthDepthRows = {{
+	{Measurement::MouthOpen, {-0.01206f, 0.01223f, 0.02247f, 0.00343f, -0.01856f, 0.00577f, 0.01142f}},
+	{Measurement::MouthWidth, {-0.03227f, 0.05291f, 0.00379f, -0.00631f, 0.00001f, -0.03442f, -0.00674f}},
+	{Measurement::LipOffsetX, {0.02949f, -0.00422f, -0.00517f, -0.00540f, -0.05659f, -0.00804f, 0.02208f}},
+	{Measurement::HalfWidthL, {-0.05547f, -0.01404f, 0.01454f, -0.00827f, -0.00967f, -0.01970f, 0.00135f}},
+	{Measurement::HalfWidthR, {0.02290f, 0.06639f, -0.01086f, 0.00183f, 0.00959f, -0.01468f, -0.00815f}},
+	{Measurement::MouthShiftX, {-0.05859f, -0.00395f, 0.01253f, -0.00667f, 0.00248f, -0.00320f, 0.00653f}},
+}};
+
+const std::array<float, kTermCount> &row(size_t k, const PoseBiasOptions &o) noexcept
 {
-	uint32_t mask = 0;
-	for (size_t k = 0; k < t.size(); ++k)
-		for (float c : t[k])
-			if (c != 0.0f)
-				mask |= 1u << k;
-	return mask;
+	if (o.ownMouthDepth)
+		for (const MouthRow &r : kOwnMouthDepthRows)
+			if (size_t(r.measurement) == k)
+				return r.terms;
+	return kTable[k];
 }
+
 
 struct Features {
 	std::array<float, kTermCount> f{};
@@ -101,9 +120,14 @@ PoseBiasRange poseBiasRange() noexcept
 	return kRange;
 }
 
-uint32_t poseBiasMask() noexcept
+uint32_t poseBiasMask(const PoseBiasOptions &options) noexcept
 {
-	return maskOf(kTable);
+	uint32_t mask = 0;
+	for (size_t k = 0; k < kTable.size(); ++k)
+		for (float c : row(k, options))
+			if (c != 0.0f)
+				mask |= 1u << k;
+	return mask;
 }
 
 float poseBias(Measurement k, float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &options) noexcept
@@ -111,7 +135,7 @@ float poseBias(Measurement k, float yawDeg, float pitchDeg, float iedPx, const P
 	const int i = int(k);
 	if (i < 0 || i >= kMeasurementCount)
 		return 0.0f;
-	return dot(kTable[size_t(i)], features(yawDeg, pitchDeg, iedPx, options));
+	return dot(row(size_t(i), options), features(yawDeg, pitchDeg, iedPx, options));
 }
 
 void correctPoseBias(Measurements *m, float yawDeg, float pitchDeg, float iedPx, const PoseBiasOptions &options) noexcept
@@ -120,7 +144,7 @@ void correctPoseBias(Measurements *m, float yawDeg, float pitchDeg, float iedPx,
 		return;
 	const Features x = features(yawDeg, pitchDeg, iedPx, options);
 	for (size_t k = 0; k < m->size(); ++k)
-		(*m)[k] -= dot(kTable[k], x);
+		(*m)[k] -= dot(row(k, options), x);
 }
 
 } /* namespace facekiosk::pipeline */

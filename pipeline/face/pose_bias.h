@@ -22,6 +22,9 @@ struct PoseBiasOptions {
 	/* The face size terms: off by default, they over-corrected distance.json's far eyelids (neutral frames
 	 * over 0.1: 54 -> 77 of 135, docs/ACCURACY.md "Pose- and size-dependent bias (session 6)"). */
 	bool size = false;
+	/* The mouth's rows fitted on the lift with the person's own mouth depth
+	 * (FacePipelineOptions::personMouthDepth), for a frame lifted that way. */
+	bool ownMouthDepth = false;
 };
 
 /** \brief The range the table was fitted on (pose and size are clamped to it) and the reference size. */
@@ -36,7 +39,7 @@ struct PoseBiasRange {
 PoseBiasRange poseBiasRange() noexcept;
 
 /** \brief Which measurements the table corrects (the others' fit did not explain their bias). */
-uint32_t poseBiasMask() noexcept;
+uint32_t poseBiasMask(const PoseBiasOptions &options = {}) noexcept;
 
 /**
  * \brief The modelled neutral bias of measurement \p k (normalised units, as computeMeasurements() gives

@@ -248,6 +248,64 @@ TEST(FaceAccuracy, ATurnedNeutralFaceOfAnotherShapeKeepsItsMouthNeutral)
 	EXPECT_GE(generic - own, 0.2) << "the person's own references are what keep the mouth neutral";
 }
 
+/* The largest of these weights over the scored frames of a run. */
+static double largestWeight(const char *json, double scoreFromS, const FacePipelineOptions &options, const char *label)
+{
+	const ScenarioRun r = runScenario(json, scoreFromS, options,
+					  {Channel("mouthFrown_L"), Channel("mouthFrown_R"), Channel("mouthSmile_L"),
+					   Channel("mouthSmile_R"), Channel("mouthUpperUp_L"), Channel("mouthUpperUp_R"),
+					   Channel("mouthStretch_L"), Channel("mouthStretch_R"), Channel("mouthLeft"),
+					   Channel("mouthRight")});
+	EXPECT_GE(r.found, r.scored - 1);
+	double most = 0.0;
+	const char *which = "";
+	for (const Channel &c : r.channels)
+		for (float e : c.estimate)
+			if (e > most)
+				most = e, which = c.name;
+	std::printf("%s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n", label, most, which,
+		    r.scored);
+	return most;
+}
+
+/* The person's places are learnt only while the mouth is at rest (personReferenceMaxMouthWeight, session
+ * 13). This visitor smiles with the jaw half open through most of their first 2 s facing the camera (30
+ * frames at 15 fps), then rests, turns to 25 deg and holds still: places learnt from that smile moved the
+ * turned face's references and it read a frown. */
+TEST(FaceAccuracy, PlacesLearntWhileSmilingDoNotMakeTheTurnedFaceFrown)
+{
+	constexpr const char *kJson = R"({"seed": 13, "duration_s": 7.0, "fps": 15, "people": [{"id": 1, "identity": 0.7,
+	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0},
+	"weights": {"jawOpen": 0, "mouthSmile_L": 0, "mouthSmile_R": 0}},
+	{"t": 0.2, "weights": {"jawOpen": 0, "mouthSmile_L": 0, "mouthSmile_R": 0}},
+	{"t": 0.6, "weights": {"jawOpen": 0.5, "mouthSmile_L": 0.8, "mouthSmile_R": 0.8}},
+	{"t": 2.0, "weights": {"jawOpen": 0.5, "mouthSmile_L": 0.8, "mouthSmile_R": 0.8}},
+	{"t": 2.4, "weights": {"jawOpen": 0, "mouthSmile_L": 0, "mouthSmile_R": 0}},
+	{"t": 4.6, "pose": {"yaw": 0}}, {"t": 5.6, "pose": {"yaw": 25}}]}]})";
+	FacePipelineOptions gated, everyFrame;
+	everyFrame.personReferenceMaxMouthWeight = 1.0f;
+	const double atRest = largestWeight(kJson, 5.6, gated, "places learnt at rest");
+	const double any = largestWeight(kJson, 5.6, everyFrame, "places learnt on every frame");
+	EXPECT_LE(atRest, 0.2);
+	EXPECT_GE(any - atRest, 0.25) << "learning only at rest is what keeps the turned mouth neutral";
+}
+
+/* The person's own mouth depth in the lift (personMouthDepth, session 13, off by default): identity 0.7's
+ * mouth lies at another depth than the generic face's, so lifted onto the generic face it moved sideways on
+ * the turned head, and the half widths read a stretch. */
+TEST(FaceAccuracy, TheOwnMouthDepthKeepsATurnedFaceOfAnotherShapeFromStretching)
+{
+	constexpr const char *kJson = R"({"seed": 12, "duration_s": 6.0, "fps": 15, "people": [{"id": 1, "identity": 0.7,
+	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0}, "weights": {"jawOpen": 0}},
+	{"t": 2.6, "pose": {"yaw": 0}}, {"t": 3.6, "pose": {"yaw": 25}}]}]})";
+	FacePipelineOptions own, generic;
+	own.personMouthDepth = true;
+	const double withOwn = largestWeight(kJson, 3.6, own, "own mouth depth");
+	const double withGeneric = largestWeight(kJson, 3.6, generic, "generic mouth depth");
+	EXPECT_LE(withOwn, 0.15);
+	EXPECT_GE(withGeneric - withOwn, 0.25) << "the person's own mouth depth is what keeps the mouth neutral";
+}
+
 class TurnedFromTheStart : public ::testing::TestWithParam<int>
 {
 };
