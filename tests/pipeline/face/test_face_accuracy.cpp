@@ -216,6 +216,32 @@ TEST_P(AnotherFace, StillReadsTheJawTheBlinksAndTheSmiles)
 
 INSTANTIATE_TEST_SUITE_P(FaceAccuracy, AnotherFace, ::testing::Values(0.7, -1.2, 1.8, -0.4));
 
+/* The largest of these weights over the scored frames of a run. */
+const std::vector<const char *> kFrownSmileUpper = {"mouthFrown_L", "mouthFrown_R", "mouthSmile_L",
+						      "mouthSmile_R", "mouthUpperUp_L", "mouthUpperUp_R"};
+const std::vector<const char *> kMouthChannels = {"mouthFrown_L", "mouthFrown_R", "mouthSmile_L", "mouthSmile_R",
+						  "mouthUpperUp_L", "mouthUpperUp_R", "mouthStretch_L", "mouthStretch_R",
+						  "mouthLeft", "mouthRight"};
+
+static double largestWeight(const char *json, double scoreFromS, const FacePipelineOptions &options, const char *label,
+			    const std::vector<const char *> &names = kMouthChannels)
+{
+	std::vector<Channel> channels;
+	for (const char *n : names)
+		channels.push_back(Channel(n));
+	const ScenarioRun r = runScenario(json, scoreFromS, options, channels);
+	EXPECT_GE(r.found, r.scored - 1);
+	double most = 0.0;
+	const char *which = "";
+	for (const Channel &c : r.channels)
+		for (float e : c.estimate)
+			if (e > most)
+				most = e, which = c.name;
+	std::printf("%s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n", label, most, which,
+		    r.scored);
+	return most;
+}
+
 /* A turned face's mouth references are the person's own places facing the camera
  * (FacePipelineOptions::personHeadReference, session 12). Identity 0.7 faces the camera for 2.6 s (the
  * references need 30 frames), turns to 25 deg and holds still, neutral throughout: with the generic face's
@@ -229,43 +255,11 @@ TEST(FaceAccuracy, ATurnedNeutralFaceOfAnotherShapeKeepsItsMouthNeutral)
 	auto mouthMax = [&](bool own) {
 		FacePipelineOptions options;
 		options.personHeadReference = own;
-		const ScenarioRun r = runScenario(kJson, 3.6, options,
-						  {Channel("mouthFrown_L"), Channel("mouthFrown_R"), Channel("mouthSmile_L"),
-						   Channel("mouthSmile_R"), Channel("mouthUpperUp_L"), Channel("mouthUpperUp_R")});
-		EXPECT_GE(r.found, r.scored - 1);
-		double most = 0.0;
-		const char *which = "";
-		for (const Channel &c : r.channels)
-			for (float e : c.estimate)
-				if (e > most)
-					most = e, which = c.name;
-		std::printf("own references %s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n",
-			    own ? "on " : "off", most, which, r.scored);
-		return most;
+		return largestWeight(kJson, 3.6, options, own ? "own references on " : "own references off", kFrownSmileUpper);
 	};
 	const double own = mouthMax(true), generic = mouthMax(false);
 	EXPECT_LE(own, 0.1);
 	EXPECT_GE(generic - own, 0.2) << "the person's own references are what keep the mouth neutral";
-}
-
-/* The largest of these weights over the scored frames of a run. */
-static double largestWeight(const char *json, double scoreFromS, const FacePipelineOptions &options, const char *label)
-{
-	const ScenarioRun r = runScenario(json, scoreFromS, options,
-					  {Channel("mouthFrown_L"), Channel("mouthFrown_R"), Channel("mouthSmile_L"),
-					   Channel("mouthSmile_R"), Channel("mouthUpperUp_L"), Channel("mouthUpperUp_R"),
-					   Channel("mouthStretch_L"), Channel("mouthStretch_R"), Channel("mouthLeft"),
-					   Channel("mouthRight")});
-	EXPECT_GE(r.found, r.scored - 1);
-	double most = 0.0;
-	const char *which = "";
-	for (const Channel &c : r.channels)
-		for (float e : c.estimate)
-			if (e > most)
-				most = e, which = c.name;
-	std::printf("%s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n", label, most, which,
-		    r.scored);
-	return most;
 }
 
 /* The person's places are learnt only while the mouth is at rest (personReferenceMaxMouthWeight, session
