@@ -55,10 +55,11 @@ demo() {
 		build/bin/facekiosk probe --frames 90
 	# 2. The appliance: the same emulated Kinect -> face pipeline -> the default avatars, in a window when
 	#    a display exists, else into a video file whose path it prints. The USB thread runs SCHED_FIFO
-	#    (runtime.realtime_priority) so that the pipeline's CPU load cannot starve the iso stream.
+	#    (runtime.realtime_priority) so that the pipeline's CPU load cannot starve the iso stream. The
+	#    avatars are the packages the build made (not installed ones, which would be generated again).
 	"${emu[@]}" --recording build/demo-recording --pace --loop -- \
 		build/bin/facekioskd --demo build/facekiosk-demo.avi --set camera.source=kinect \
-		--set runtime.realtime_priority=10 --duration 20
+		--set avatar.directory=build/share/facekiosk/avatars --set runtime.realtime_priority=10 --duration 20
 }
 
 # The libFuzzer targets (tests/*/fuzz/): parsers of iso packets, command replies and the configuration.
