@@ -148,8 +148,8 @@ std::optional<Avatar> buildDefaultAvatar(const std::string &name)
 	o.source = "procedural:" + name;
 	std::string error;
 	/* Session 13: pip's mouth is 0.39 face sizes wide, ada's 0.53, and the templates' moves are in
-	 * face sizes: the same smile widened pip's small mouth by a third and bent it into a V. Her
-	 * smile's moves at the lips are 0.75 of the template's. */
+	 * face sizes: the same smile widened pip's small mouth far more for its size and bent it into a
+	 * V. Her smile's moves at the lips are 0.75 of the template's. */
 	const float smileScale = name == "pip" ? 0.75f : 1.0f;
 	std::vector<ControlTemplate> templates = defaultControlTemplates();
 	for (ControlTemplate &t : templates)

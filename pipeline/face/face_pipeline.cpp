@@ -136,13 +136,21 @@ FacePose compose(const FacePose &a, const FacePose &b)
 
 constexpr float kRadToDeg = 180.0f / std::numbers::pi_v<float>;
 
+/* The channels mouthAtRest() looks at: every mouth* channel and jawOpen, picked out at compile time. */
+constexpr std::array<bool, kBlendshapeCount> kMouthOrJaw = [] {
+	std::array<bool, kBlendshapeCount> m{};
+	for (size_t i = 0; i < kBlendshapeCount; ++i)
+		m[i] = kBlendshapeNames[i].starts_with("mouth") || kBlendshapeNames[i] == "jawOpen";
+	return m;
+}();
+
 /* No mouth or jaw weight above maxWeight (the last frame's output; 1: any). */
 bool mouthAtRest(const BlendshapeWeights &w, float maxWeight) noexcept
 {
 	if (maxWeight >= 1.0f)
 		return true;
 	for (size_t i = 0; i < kBlendshapeCount; ++i)
-		if ((kBlendshapeNames[i].starts_with("mouth") || kBlendshapeNames[i] == "jawOpen") && w[i] > maxWeight)
+		if (kMouthOrJaw[i] && w[i] > maxWeight)
 			return false;
 	return true;
 }

@@ -55,7 +55,9 @@ constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = 
  * The mouth's rows for a frame lifted with the person's own mouth depth (FacePipelineOptions::personMouthDepth;
  * session 13): the same fit (fit_pose_bias.py, the same six renders) on that lift, the other rows as above.
  * On it the half widths' bias is alike across faces and passes the held-out test (gain +0.32 / +0.24); the
- * corners and upper lips still do not, and stay uncorrected. docs/ACCURACY.md, "Session 13 result".
+ * corners and upper lips still do not, and stay uncorrected. That fit's size range (11.52-35.17 px, reference
+ * 21.26) differs a little from kRange's; the size terms are off by default. docs/ACCURACY.md, "Session 13
+ * result".
  */
 struct MouthRow {
 	Measurement measurement;
@@ -78,7 +80,6 @@ const std::array<float, kTermCount> &row(size_t k, const PoseBiasOptions &o) noe
 				return r.terms;
 	return kTable[k];
 }
-
 
 struct Features {
 	std::array<float, kTermCount> f{};

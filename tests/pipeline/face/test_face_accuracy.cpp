@@ -216,13 +216,13 @@ TEST_P(AnotherFace, StillReadsTheJawTheBlinksAndTheSmiles)
 
 INSTANTIATE_TEST_SUITE_P(FaceAccuracy, AnotherFace, ::testing::Values(0.7, -1.2, 1.8, -0.4));
 
-/* The largest of these weights over the scored frames of a run. */
 const std::vector<const char *> kFrownSmileUpper = {"mouthFrown_L", "mouthFrown_R", "mouthSmile_L",
 						      "mouthSmile_R", "mouthUpperUp_L", "mouthUpperUp_R"};
 const std::vector<const char *> kMouthChannels = {"mouthFrown_L", "mouthFrown_R", "mouthSmile_L", "mouthSmile_R",
 						  "mouthUpperUp_L", "mouthUpperUp_R", "mouthStretch_L", "mouthStretch_R",
 						  "mouthLeft", "mouthRight"};
 
+/* The largest of these channels' weights over the scored frames of a run. */
 static double largestWeight(const char *json, double scoreFromS, const FacePipelineOptions &options, const char *label,
 			    const std::vector<const char *> &names = kMouthChannels)
 {
