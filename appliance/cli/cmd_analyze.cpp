@@ -555,6 +555,8 @@ int analyze(int argc, char **argv)
 		       "brows: on a turned face this share of the nose reference is replaced by the head frame (0, the default: the nose)");
 	app.add_option("--brow-far-head-weight", options.definitions.browFarHeadWeight,
 		       "brows: the same for the far brow of a turned face alone");
+	app.add_option("--brow-near-eye-corner-weight", options.definitions.browNearEyeCornerWeight,
+		       "brows: on a turned face this share of the near brow's sideways reference comes from the inner eye corners, not p27 (0: p27, before session 14)");
 	app.add_option("--upper-lip-head-weight", options.definitions.upperLipHeadWeight,
 		       "upper lip: on a turned face this share of p33 as its reference is replaced by the head frame (0: before session 6)");
 	app.add_flag("!--half-width-from-p33", options.definitions.halfWidthFromHead,

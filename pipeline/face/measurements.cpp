@@ -56,7 +56,12 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	auto reference = [&](float weight) {
 		return Eigen::Vector2f(towardsHead(P(27).x(), own[27].x(), weight), towardsHead(bridge, g[27].y(), weight));
 	};
-	const Eigen::Vector2f nearRef = reference(defs.browHeadWeight), farRef = reference(defs.browFarHeadWeight);
+	Eigen::Vector2f nearRef = reference(defs.browHeadWeight);
+	const Eigen::Vector2f farRef = reference(defs.browFarHeadWeight);
+	if (defs.browNearEyeCornerWeight > 0.0f) {
+		const float cornersShift = 0.5f * (P(39).x() + P(42).x() - own[39].x() - own[42].x());
+		nearRef.x() = towardsHead(nearRef.x(), own[27].x() + cornersShift, defs.browNearEyeCornerWeight);
+	}
 	const Eigen::Vector2f &refL = mouth.farSide > 0 ? farRef : nearRef, &refR = mouth.farSide < 0 ? farRef : nearRef;
 	const Eigen::Vector2f browL = mean(22, 26), browR = mean(17, 21);
 	set(Measurement::BrowEyeL, defs.browDistance ? (browL - refL).norm() : browL.y() - refL.y());

@@ -109,6 +109,14 @@ struct MeasurementDefinitions {
 	 * browDown_R 0.78 -> 0.94, head_pose 0.81 -> 0.91) and lost no cell; for the near brow it lost
 	 * browDown_L at -25 deg (docs/ACCURACY.md, "Session 8"). 0: the nose, as the near brow. */
 	float browFarHeadWeight = 1.0f;
+	/* The near brow of a turned face takes its reference's sideways place from the inner eye corners: the
+	 * person's own x27 moved by the corners' mean shift from their own places, blended in by this weight
+	 * times MouthState::yawWeight (0: dlib's p27, before session 14). On a turned face dlib drags p27 with
+	 * the near brow and the jaw (yaw_left: +2.1 mm under browDown_R, -1.4 mm under jawOpen) and the inner
+	 * corners hardly (+0.35, +0.55), so p27 took away the brow's own inward move and made the jaw a frown
+	 * (docs/ACCURACY.md, "Session 14"). The corners still carry the turned face's lift offset, which a
+	 * fixed place would read as a frown. */
+	float browNearEyeCornerWeight = 1.0f;
 };
 
 /** \brief Per frame: how the mouth corners were found and how far the head is turned. */

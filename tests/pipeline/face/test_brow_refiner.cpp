@@ -292,6 +292,49 @@ TEST(BrowMeasurements, TheFarBrowOfATurnedFaceIgnoresTheNose)
 	EXPECT_LT(moved[size_t(Measurement::BrowInnerR)], rest[size_t(Measurement::BrowInnerR)] - 0.02f);
 }
 
+/* On a turned face dlib drags p27 sideways with the near brow and the jaw; the near brow's sideways
+ * reference comes from the inner eye corners instead (browNearEyeCornerWeight), so a brow that moves
+ * inward reads as that move whatever p27 does, and an offset of the whole face changes nothing. */
+TEST(BrowMeasurements, TheNearBrowOfATurnedFaceTakesItsSidewaysReferenceFromTheEyeCorners)
+{
+	Landmarks lm;
+	for (int i = 0; i < kLandmarkCount; ++i)
+		lm.headM[size_t(i)] = genericFace68()[size_t(i)];
+	MouthState turned;
+	turned.yawWeight = 1.0f;
+	turned.farSide = +1; /* the left side away: the right brow (17-21) is the near one */
+	const MeasurementDefinitions defs;
+	ASSERT_GT(defs.browNearEyeCornerWeight, 0.0f);
+	MeasurementDefinitions bridge = defs;
+	bridge.browNearEyeCornerWeight = 0.0f;
+	const auto eyeR = size_t(Measurement::BrowEyeR);
+	auto measure = [&](const Landmarks &l, const MeasurementDefinitions &d) {
+		Measurements m;
+		EXPECT_TRUE(computeMeasurements(l, &m, 0.0f, d, turned));
+		return m[eyeR];
+	};
+	/* The near brow lowered the dlib way: 2 mm inward, p27 dragged 2 mm with it. */
+	Landmarks frown = lm;
+	for (int i = 17; i <= 21; ++i)
+		frown.headM[size_t(i)].x() += 0.002f;
+	frown.headM[27].x() += 0.002f;
+	EXPECT_LT(measure(frown, defs), measure(lm, defs) - 0.02f);
+	EXPECT_NEAR(measure(frown, bridge), measure(lm, bridge), 0.01f);
+	/* p27 alone dragged (an open jaw): nothing with the corners, a frown with p27. */
+	Landmarks dragged = lm;
+	dragged.headM[27].x() -= 0.002f;
+	EXPECT_NEAR(measure(dragged, defs), measure(lm, defs), 1e-5f);
+	EXPECT_LT(measure(dragged, bridge), measure(lm, bridge) - 0.02f);
+	/* The whole face 2 mm sideways (a turned face's lift offset) changes nothing. */
+	Landmarks shifted = lm;
+	for (auto &p : shifted.headM)
+		p.x() += 0.002f;
+	EXPECT_NEAR(measure(shifted, defs), measure(lm, defs), 1e-5f);
+	/* Facing the camera the reference is p27's, as before. */
+	turned.yawWeight = 0.0f;
+	EXPECT_NEAR(measure(dragged, defs), measure(dragged, bridge), 1e-6f);
+}
+
 namespace {
 
 /* Skin grey with each eye a dark region (lashes and iris, or a closed lid's lash line) below its upper

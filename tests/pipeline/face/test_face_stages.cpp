@@ -766,16 +766,17 @@ TEST(Expression, AnOpenJawAtYawIsNotAFrownButAFrownIs)
 
 /* The near brow of a face turned by 25 deg came closer to its reference under every open jaw, blink and
  * smile (browDown_R 0.2-0.7 on yaw_left.json): its distance is corrected by those sources before it is
- * weighed (crosstalk.h, the second stage). One source's pull is under the noise dead zone here: the jaw, the
- * near eye's blink and the far smile together, a smile with the eyes narrowed and the mouth open. */
-TEST(Expression, ASmileWithTheJawOpenAtYawIsNotTheNearBrowsFrown)
+ * weighed (crosstalk.h, the second stage). Since session 14 the near brow is measured sideways against the
+ * inner eye corners, not p27, and most of that pull is gone at the source; what the refitted model still
+ * holds is the blinks' (docs/ACCURACY.md, "Session 14 result"): both eyes closed pull the near brow by
+ * less than the noise dead zone, and read 0.05 uncorrected, so the probe's limits are that small. */
+TEST(Expression, ABlinkAtYawIsNotTheNearBrowsFrown)
 {
 	const auto &row = crosstalkModel().leftFar[size_t(Measurement::BrowEyeR)];
-	const float pull = row[0] + row[2] + row[3]; /* jawOpen, eyeBlink_R, mouthSmile_L per unit weight */
-	ASSERT_LT(pull, -0.025f) << "the model no longer says these move the near brow";
+	const float pull = row[1] + row[2]; /* eyeBlink_L, eyeBlink_R per unit weight */
+	ASSERT_LT(pull, -0.015f) << "the model no longer says a blink moves the near brow";
 	EXPECT_EQ(crosstalkModel().facing[size_t(Measurement::BrowEyeR)][0], 0.0f) << "facing the camera nothing is corrected";
-	expectExplainedAway({{"jawOpen", "eyeBlink_R", "mouthSmile_L"}, Measurement::BrowEyeR, "browDown_R", pull, 25.0f}, 0.05f, 0.1f,
-			    0.8f);
+	expectExplainedAway({{"eyeBlink_L", "eyeBlink_R"}, Measurement::BrowEyeR, "browDown_R", pull, 25.0f}, 0.01f, 0.04f, 0.8f);
 }
 
 /* A frame without depth under its landmarks (weight 0) follows the face but teaches no range: its pose, and
