@@ -494,10 +494,14 @@ void KinectDevice::noteMotorLocked(bool warned)
 
 void KinectDevice::retryMotor()
 {
+	/* Finding, opening and claiming the motor can block for as long as the device takes to answer, and
+	 * the main thread takes controlMutex_ to start the camera: that part runs without it. This thread
+	 * alone reopens, so the camera cannot change meanwhile. */
+	const int prepared = transport_->prepareMotor(false);
 	std::lock_guard lock(controlMutex_);
 	if (!connected_ || quit_ || !motorMissing_)
 		return;
-	if (transport_->openMotor(false) == 0) {
+	if (prepared == 0 && transport_->openMotor(false) == 0) {
 		motorMissing_ = false;
 		log().info("Kinect motor 045e:02b0 found {} ms after the camera",
 			   std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - motorMissingSince_).count());

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include <libusb.h>
@@ -176,8 +177,11 @@ public:
 			if (!model)
 				continue;
 			ret = openCamera(list[i], desc, *model);
-			if (ret == 0 && *model == KinectModel::Model1414)
-				(void)openMotorFrom(list, n, list[i]); /* optional: streaming goes on without it */
+			if (ret == 0 && *model == KinectModel::Model1414) {
+				int motorRet = 0;
+				motor_ = openMotorFrom(list, n, list[i], logErrors_, &motorRet); /* optional: streaming goes on without it */
+				info_.hasMotor = motor_ != nullptr;
+			}
 			break;
 		}
 		libusb_free_device_list(list, 1);
@@ -188,10 +192,12 @@ public:
 	{
 		for (Ring &r : rings_)
 			stopRing(r);
-		if (motor_) {
-			(void)libusb_release_interface(motor_, 0); /* fails harmlessly when unplugged */
-			libusb_close(motor_);
-			motor_ = nullptr;
+		for (libusb_device_handle **h : {&motor_, &pendingMotor_}) {
+			if (!*h)
+				continue;
+			(void)libusb_release_interface(*h, 0); /* fails harmlessly when unplugged */
+			libusb_close(*h);
+			*h = nullptr;
 		}
 		if (camera_) {
 			for (Ring &r : rings_) {
@@ -212,19 +218,32 @@ public:
 
 	int openMotor(bool logErrors) override
 	{
-		libusb_device *camera = cameraDevice_.load();
 		if (motor_)
 			return 0;
-		if (!camera_ || !camera || lost_ || info_.model != KinectModel::Model1414)
+		if (pendingMotor_) {
+			motor_ = std::exchange(pendingMotor_, nullptr);
+			info_.hasMotor = true;
+			return 0;
+		}
+		const int ret = prepareMotor(logErrors);
+		if (ret < 0)
+			return ret;
+		return openMotor(logErrors);
+	}
+
+	int prepareMotor(bool logErrors) override
+	{
+		libusb_device *camera = cameraDevice_.load();
+		if (motor_ || pendingMotor_)
+			return 0;
+		if (!camera || lost_ || info_.model != KinectModel::Model1414)
 			return -ENODEV;
 		libusb_device **list = nullptr;
 		const ssize_t n = libusb_get_device_list(ctx_, &list);
 		if (n < 0)
 			return errnoFromLibusb(int(n));
-		const bool saved = logErrors_;
-		logErrors_ = logErrors;
-		const int ret = openMotorFrom(list, n, camera);
-		logErrors_ = saved;
+		int ret = 0;
+		pendingMotor_ = openMotorFrom(list, n, camera, logErrors, &ret);
 		libusb_free_device_list(list, 1);
 		return ret;
 	}
@@ -371,8 +390,9 @@ private:
 	/*
 	 * The camera and the motor are separate USB devices behind the Kinect's hub: after a replug the
 	 * camera may be back before the motor is enumerated, so a missing motor is retried (openMotor()).
+	 * Returns the motor's handle, claimed, or nullptr with *err set; touches no member.
 	 */
-	int openMotorFrom(libusb_device **list, ssize_t n, libusb_device *camera)
+	static libusb_device_handle *openMotorFrom(libusb_device **list, ssize_t n, libusb_device *camera, bool logErrors, int *err)
 	{
 		/* libfreenect's sibling rule: same parent hub first, else any motor on the same bus. */
 		libusb_device *best = nullptr;
@@ -386,23 +406,25 @@ private:
 				best = list[i];
 		}
 		if (!best) {
-			if (logErrors_)
+			if (logErrors)
 				log().warn("Kinect motor 045e:02b0 not found; tilt, LED and accelerometer unavailable");
-			return -ENODEV;
+			*err = -ENODEV;
+			return nullptr;
 		}
-		int ret = libusb_open(best, &motor_);
+		libusb_device_handle *motor = nullptr;
+		int ret = libusb_open(best, &motor);
 		if (ret == LIBUSB_SUCCESS)
-			ret = libusb_claim_interface(motor_, 0);
+			ret = libusb_claim_interface(motor, 0);
 		if (ret != LIBUSB_SUCCESS) {
-			if (logErrors_)
+			if (logErrors)
 				log().warn("opening the Kinect motor failed: {}, ignoring", libusb_error_name(ret));
-			if (motor_)
-				libusb_close(motor_);
-			motor_ = nullptr;
-			return errnoFromLibusb(ret);
+			if (motor)
+				libusb_close(motor);
+			*err = errnoFromLibusb(ret);
+			return nullptr;
 		}
-		info_.hasMotor = true;
-		return 0;
+		*err = 0;
+		return motor;
 	}
 
 	void stopRing(Ring &r)
@@ -426,6 +448,8 @@ private:
 	libusb_context *ctx_ = nullptr;
 	libusb_device_handle *camera_ = nullptr;
 	libusb_device_handle *motor_ = nullptr;
+	/* prepareMotor()'s handle until openMotor() takes it: the opening thread's alone (no lock). */
+	libusb_device_handle *pendingMotor_ = nullptr;
 	std::atomic<libusb_device *> cameraDevice_{nullptr};
 	libusb_hotplug_callback_handle hotplug_ = 0;
 	bool haveHotplug_ = false;

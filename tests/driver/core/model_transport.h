@@ -9,6 +9,8 @@
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -33,8 +35,50 @@ public:
 			return -ENODEV;
 		lost_ = false;
 		open_ = true;
-		info_.hasMotor = true;
+		info_.hasMotor = !slowMotor_;
 		opens++;
+		return 0;
+	}
+
+	/*
+	 * A motor that is missing at open() and whose finding blocks until releaseMotor(), as a device that
+	 * is slow to answer: prepareMotor() (and openMotor() without a prepared handle) wait for the release.
+	 */
+	void makeMotorSlow() { slowMotor_ = true; }
+	bool waitForMotorSearch(std::chrono::milliseconds timeout)
+	{
+		std::unique_lock lock(gateMutex_);
+		return gateCv_.wait_for(lock, timeout, [this] { return searching_; });
+	}
+	void releaseMotor()
+	{
+		std::lock_guard lock(gateMutex_);
+		released_ = true;
+		gateCv_.notify_all();
+	}
+
+	int prepareMotor(bool) override
+	{
+		if (!slowMotor_ || info_.hasMotor || motorPrepared_)
+			return 0;
+		std::unique_lock lock(gateMutex_);
+		searching_ = true;
+		gateCv_.notify_all();
+		gateCv_.wait(lock, [this] { return released_; });
+		motorPrepared_ = true;
+		return 0;
+	}
+
+	int openMotor(bool logErrors) override
+	{
+		if (info_.hasMotor)
+			return 0;
+		if (!slowMotor_)
+			return -ENODEV;
+		if (!motorPrepared_)
+			(void)prepareMotor(logErrors);
+		motorPrepared_ = false;
+		info_.hasMotor = true;
 		return 0;
 	}
 
@@ -142,6 +186,10 @@ private:
 	bool running_[kNumStreams] = {};
 	std::vector<uint8_t> slot_;
 	TransportDeviceInfo info_;
+	bool slowMotor_ = false, motorPrepared_ = false;
+	std::mutex gateMutex_;
+	std::condition_variable gateCv_;
+	bool searching_ = false, released_ = false;
 };
 
 } /* namespace facekiosk::driver::test */

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <future>
 #include <pthread.h>
 #include <sched.h>
 #include <thread>
@@ -205,6 +206,27 @@ TEST(KinectDevice, UnplugIsAnEventAndReplugResumes)
 	EXPECT_GE(st.frames, 24u);
 	run.expectAccounted(StreamType::Depth, 1);
 	run.expectAccounted(StreamType::Video, 1);
+}
+
+/* Finding the motor can block for as long as the device takes to answer. The supervisor does that without
+ * the lock under which the camera is started: start() returns while the search is still held, and the motor
+ * is taken once the search ends. */
+TEST(KinectDevice, ASlowMotorSearchDoesNotHoldTheCamera)
+{
+	StreamRun run({});
+	run.transport->makeMotorSlow();
+	ASSERT_EQ(run.device->open(), 0);
+	ASSERT_TRUE(run.transport->waitForMotorSearch(10s)) << "the supervisor never looked for the motor";
+	auto started = std::async(std::launch::async, [&] { return run.device->start(); });
+	const bool returned = started.wait_for(10s) == std::future_status::ready;
+	run.transport->releaseMotor(); /* before any assertion can return, or the supervisor never ends */
+	ASSERT_TRUE(returned) << "start() waited for the motor search";
+	EXPECT_EQ(started.get(), 0);
+	const auto end = std::chrono::steady_clock::now() + 10s;
+	while (!run.device->motor().available() && std::chrono::steady_clock::now() < end)
+		std::this_thread::sleep_for(2ms);
+	EXPECT_TRUE(run.device->motor().available()) << "the motor was not taken after its search";
+	run.device->stop();
 }
 
 TEST(KinectDevice, NoDeviceFailsOpenCleanly)
