@@ -86,8 +86,8 @@ public:
 	 * \brief The slow half of openMotor(): find, open and claim the motor into a pending handle that the
 	 * next openMotor() takes without touching the bus. Enumerating and opening a device can block for as
 	 * long as its hub takes; this lets the caller do it without the lock under which it drives the camera.
-	 * Only the thread that also calls open() and close() may call it. \return 0 (pending, open, or nothing
-	 * to prepare), -ENODEV, -errno (logged if logErrors)
+	 * Not concurrently with open(), close() or openMotor() (KinectDevice: its supervisor thread, which alone
+	 * reopens). \return 0 (pending, open, or nothing to prepare), -ENODEV, -errno (logged if logErrors)
 	 */
 	[[nodiscard]] virtual int prepareMotor([[maybe_unused]] bool logErrors) { return 0; }
 
