@@ -178,8 +178,8 @@ public:
 				continue;
 			ret = openCamera(list[i], desc, *model);
 			if (ret == 0 && *model == KinectModel::Model1414) {
-				int motorRet = 0;
-				motor_ = openMotorFrom(list, n, list[i], logErrors_, &motorRet); /* optional: streaming goes on without it */
+				int ignored = 0; /* optional: streaming goes on without it */
+				motor_ = openMotorFrom(list, n, list[i], logErrors_, &ignored);
 				info_.hasMotor = motor_ != nullptr;
 			}
 			break;
@@ -220,15 +220,12 @@ public:
 	{
 		if (motor_)
 			return 0;
-		if (pendingMotor_) {
-			motor_ = std::exchange(pendingMotor_, nullptr);
-			info_.hasMotor = true;
-			return 0;
-		}
-		const int ret = prepareMotor(logErrors);
+		const int ret = prepareMotor(logErrors); /* 0 at once when a handle is pending */
 		if (ret < 0)
 			return ret;
-		return openMotor(logErrors);
+		motor_ = std::exchange(pendingMotor_, nullptr);
+		info_.hasMotor = true;
+		return 0;
 	}
 
 	int prepareMotor(bool logErrors) override
@@ -236,7 +233,7 @@ public:
 		libusb_device *camera = cameraDevice_.load();
 		if (motor_ || pendingMotor_)
 			return 0;
-		if (!camera || lost_ || info_.model != KinectModel::Model1414)
+		if (!camera_ || !camera || lost_ || info_.model != KinectModel::Model1414)
 			return -ENODEV;
 		libusb_device **list = nullptr;
 		const ssize_t n = libusb_get_device_list(ctx_, &list);
