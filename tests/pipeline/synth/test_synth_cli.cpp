@@ -25,13 +25,14 @@ struct SynthRun {
 	std::string stderrText;
 };
 
-SynthRun synth(const std::string &scenarioJson, const std::filesystem::path &out)
+SynthRun synth(const std::string &scenarioJson, const std::filesystem::path &out,
+	       const std::filesystem::path &sharedDir = facekiosk::test::sharedDir())
 {
 	const auto dir = facekiosk::test::makeTempDir("synthcli");
 	std::ofstream(dir / "s.json") << scenarioJson;
 	const std::string cmd = "FACEKIOSK_CACHE_DIR=" + (dir / "cache").string() + " " + kFacekiosk.string() +
 				" synth --scenario " + (dir / "s.json").string() + " --out " + out.string() +
-				" --shared-dir " + facekiosk::test::sharedDir().string() + " 2> " + (dir / "err").string();
+				" --shared-dir " + sharedDir.string() + " 2> " + (dir / "err").string();
 	const int status = std::system(cmd.c_str());
 	std::ifstream err(dir / "err");
 	std::stringstream ss;
@@ -40,6 +41,24 @@ SynthRun synth(const std::string &scenarioJson, const std::filesystem::path &out
 }
 
 } /* namespace */
+
+/* "head": "auto" without the shared data renders the procedural head, and says so: a render of the wrong
+ * head would otherwise score as a pipeline fault. */
+TEST(SynthCli, SaysWhenItFallsBackToTheProceduralHead)
+{
+	const auto empty = facekiosk::test::makeTempDir("synthnoshared");
+	const auto out = facekiosk::test::makeTempDir("synthout") / "rec";
+	const char *json = R"({"seed": 5, "duration_s": 0.1, "fps": 30, "people": [{"id": 1, "keyframes": [{"t": 0, "pose": {"z": 0.9}}]}]})";
+	const SynthRun run = synth(json, out, empty);
+	ASSERT_EQ(run.status, 0) << run.stderrText;
+	EXPECT_NE(run.stderrText.find("rendering the procedural head"), std::string::npos) << run.stderrText;
+	EXPECT_TRUE(std::filesystem::exists(out / "truth.csv"));
+	/* Asked for by name, it is no surprise. */
+	const auto out2 = facekiosk::test::makeTempDir("synthout") / "rec";
+	const SynthRun named = synth(R"({"head": "procedural", "seed": 5, "duration_s": 0.1, "fps": 30, "people": [{"id": 1, "keyframes": [{"t": 0, "pose": {"z": 0.9}}]}]})", out2, empty);
+	ASSERT_EQ(named.status, 0) << named.stderrText;
+	EXPECT_EQ(named.stderrText.find("procedural head"), std::string::npos) << named.stderrText;
+}
 
 TEST(SynthCli, WritesARecordingAndTruth)
 {
