@@ -494,7 +494,7 @@ int analyze(int argc, char **argv)
 		       "person's places: learnt only on frames whose mouth and jaw weights are all at most this (1: every frame; session 13)")
 		->check(CLI::Range(0.0, 1.0));
 	app.add_option("--person-mouth-depth", options.personMouthDepth,
-		       "lift the mouth landmarks with the person's own depth there, learnt with their places, and use the pose-bias table's mouth rows fitted on that lift (default false; session 13)");
+		       "lift the mouth landmarks with the person's own depth there, learnt with their places, and use the pose-bias table's mouth rows fitted on that lift (default true since session 15; false: the generic face's depth)");
 	app.add_option("--person-head-reference-frames", options.personHeadReferenceFrames,
 		       "person's head reference: frames facing the camera with depth whose landmarks are averaged into it")
 		->check(CLI::Range(1, 100000));

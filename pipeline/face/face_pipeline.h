@@ -105,14 +105,16 @@ struct FacePipelineOptions {
 	 * their mouth's depth, below): a visitor who opens the jaw or smiles while facing the camera would
 	 * otherwise teach that mouth as the rest (1: every frame; session 13). */
 	float personReferenceMaxMouthWeight = 0.25f;
-	/* liftOnModel with the person's own mouth depth (off; session 13): each mouth landmark (48-67) is lifted
-	 * to the posed generic face's landmark moved along the head's depth axis by the person's mean depth
-	 * offset from it, measured with the Kinect's depth over the same frames as personHeadReference. The
-	 * generic face's depth alone puts a mouth that lies deeper or shallower on this face sideways by the
-	 * difference times sin(yaw) on a turned head (halfWidthL at +25 deg: -0.146 of the inner eye distance on
-	 * identity 0.7). The pose-bias table's mouth rows fitted on this lift are used with it
-	 * (PoseBiasOptions::ownMouthDepth). docs/ACCURACY.md, "Session 13 result". */
-	bool personMouthDepth = false;
+	/* liftOnModel with the person's own mouth depth (session 13; on since session 15): each mouth landmark
+	 * (48-67) is lifted to the posed generic face's landmark moved along the head's depth axis by the
+	 * person's mean depth offset from it, measured with the Kinect's depth over the same frames as
+	 * personHeadReference. The generic face's depth alone puts a mouth that lies deeper or shallower on this
+	 * face sideways by the difference times sin(yaw) on a turned head (halfWidthL at +25 deg: -0.146 of the
+	 * inner eye distance on identity 0.7), and up or down by it times sin(pitch) (the corners read a frown
+	 * at -15 deg of pitch). The pose-bias table's mouth rows fitted on this lift are used with it
+	 * (PoseBiasOptions::ownMouthDepth). false: the generic face's depth, before session 15.
+	 * docs/ACCURACY.md, "Session 15 result". */
+	bool personMouthDepth = true;
 	/* With depth, a frame whose frontalised nose tip (p30) lies farther than this sideways from the person's
 	 * mean place (an EMA at noseMeanRate over the frames not held) holds every measurement: dlib's fit of a
 	 * turned face jumps to another state for a frame or a few (0: never; docs/ACCURACY.md, session 8). */

@@ -134,6 +134,9 @@ def main():
 	ap.add_argument("--min-gain", type=float, default=0.10, help="held-out rms reduction needed to correct (0.25 left browEye out: docs/ACCURACY.md)")
 	ap.add_argument("--force", default="",
 		help="comma-separated measurements corrected whatever their gain (halfWidthL,halfWidthR: docs/ACCURACY.md, second round)")
+	ap.add_argument("--terms", action="append", default=[],
+		help="NAME[,NAME...]=TERM[,TERM...]: fit those measurements with these terms only (of " + ",".join(TERMS) + "), "
+		"e.g. cornerL,cornerR=p,p2 for a pitch dependence that holds across faces where the yaw one does not")
 	ap.add_argument("inputs", nargs="+")
 	a = ap.parse_args()
 	rows = []
@@ -150,19 +153,31 @@ def main():
 		near = sorted(r[3] for r in rows if abs(r[1]) < 5 and abs(r[2]) < 5 and abs(r[5] - 0.9) < 0.05)
 		ref = near[len(near) // 2]
 	all_terms = [True] * len(TERMS)
+	terms_of = {}
+	for spec in a.terms:
+		names_, terms_ = spec.split("=", 1)
+		wanted = terms_.split(",")
+		unknown = [t for t in wanted if t not in TERMS]
+		if unknown:
+			sys.exit(f"unknown term(s) {','.join(unknown)}: the terms are {','.join(TERMS)}")
+		for nm in names_.split(","):
+			if nm not in NAMES:
+				sys.exit(f"unknown measurement {nm}")
+			terms_of[nm] = [t in wanted for t in TERMS]
 	print(f"# {len(rows)} frames, {len({r[0] for r in rows})} people; ied px {px_min:.2f}..{px_max:.2f}, ref {ref:.2f}")
 	print("# measurement: rms about the rest raw / fitted residual, held-out (leave one recording out) "
 	      "raw / residual, gain")
 	names = sorted({r[0].split("/")[0] for r in rows})
 	stats = []
 	for k, nm in enumerate(NAMES):
-		rests, coef = fit(rows, k, ref, px_min, px_max, all_terms)
+		mask = terms_of.get(nm, all_terms)
+		rests, coef = fit(rows, k, ref, px_min, px_max, mask)
 		raw, res = rms_about_rest(rows, k, coef, rests, ref, px_min, px_max)
 		hraw = hres = 0.0
 		for held in names:
 			train = [r for r in rows if not r[0].startswith(held + "/")]
 			test = [r for r in rows if r[0].startswith(held + "/")]
-			_, c = fit(train, k, ref, px_min, px_max, all_terms)
+			_, c = fit(train, k, ref, px_min, px_max, mask)
 			r0, r1 = rms_about_rest(test, k, c, None, ref, px_min, px_max)
 			hraw += r0 * r0 * len(test)
 			hres += r1 * r1 * len(test)
@@ -174,8 +189,9 @@ def main():
 		pair = [g for n, *_, g in stats if n[:-1] == nm[:-1]] if nm[-1] in "LR" else [gain]
 		use = sum(pair) / len(pair) >= a.min_gain or nm in a.force.split(",")
 		table.append((nm, coef if use else [0.0] * len(TERMS)))
+		only = "" if nm not in terms_of else " (terms " + ",".join(t for t, on in zip(TERMS, terms_of[nm]) if on) + ")"
 		print(f"# {nm:12s} {raw:.4f} / {res:.4f}   held-out {hraw:.4f} / {hres:.4f}  gain {gain:+.2f} "
-		      f"{'corrected' if use else 'left alone'}")
+		      f"{'corrected' if use else 'left alone'}{only}")
 	print(f"constexpr PoseBiasRange kRange = {{{YAW_MAX:.1f}f, {PITCH_MAX:.1f}f, {px_min:.2f}f, {px_max:.2f}f, {ref:.2f}f}};")
 	print("/* " + ", ".join(TERMS) + " */")
 	print("constexpr std::array<std::array<float, kTermCount>, kMeasurementCount> kTable = {{")

@@ -284,20 +284,40 @@ TEST(FaceAccuracy, PlacesLearntWhileSmilingDoNotMakeTheTurnedFaceFrown)
 	EXPECT_GE(any - atRest, 0.25) << "learning only at rest is what keeps the turned mouth neutral";
 }
 
-/* The person's own mouth depth in the lift (personMouthDepth, session 13, off by default): identity 0.7's
- * mouth lies at another depth than the generic face's, so lifted onto the generic face it moved sideways on
- * the turned head, and the half widths read a stretch. */
+/* The person's own mouth depth in the lift (personMouthDepth, session 13, the default since session 15):
+ * identity 0.7's mouth lies at another depth than the generic face's, so lifted onto the generic face it
+ * moved sideways on the turned head, and the half widths read a stretch. */
 TEST(FaceAccuracy, TheOwnMouthDepthKeepsATurnedFaceOfAnotherShapeFromStretching)
 {
 	constexpr const char *kJson = R"({"seed": 12, "duration_s": 6.0, "fps": 15, "people": [{"id": 1, "identity": 0.7,
 	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0}, "weights": {"jawOpen": 0}},
 	{"t": 2.6, "pose": {"yaw": 0}}, {"t": 3.6, "pose": {"yaw": 25}}]}]})";
 	FacePipelineOptions own, generic;
-	own.personMouthDepth = true;
+	ASSERT_TRUE(own.personMouthDepth) << "the default";
+	generic.personMouthDepth = false;
 	const double withOwn = largestWeight(kJson, 3.6, own, "own mouth depth");
 	const double withGeneric = largestWeight(kJson, 3.6, generic, "generic mouth depth");
 	EXPECT_LE(withOwn, 0.15);
 	EXPECT_GE(withGeneric - withOwn, 0.25) << "the person's own mouth depth is what keeps the mouth neutral";
+}
+
+/* The same lift on a pitched face: the generic face's mouth corners, at another depth than the rendered
+ * face's, move up or down by the difference times sin(pitch), and pitched down by 15 deg a neutral face read
+ * a frown (head_pose.json's neutral frames at -15 deg: mouthFrown_R 0.30, docs/ACCURACY.md "Session 15
+ * result"). Identity 0, the generic face itself: dlib places the corners where the render shows them, not at
+ * the mesh's landmark vertices. */
+TEST(FaceAccuracy, TheOwnMouthDepthKeepsAPitchedNeutralFaceFromFrowning)
+{
+	constexpr const char *kJson = R"({"seed": 13, "duration_s": 13.0, "fps": 15, "people": [{"id": 1, "identity": 0.0,
+	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0}, "weights": {"jawOpen": 0}},
+	{"t": 10.5, "pose": {"pitch": 0}}, {"t": 11.5, "pose": {"pitch": -15}}]}]})";
+	FacePipelineOptions own, generic;
+	generic.personMouthDepth = false;
+	const double withOwn = largestWeight(kJson, 11.5, own, "own mouth depth, pitched", kFrownSmileUpper);
+	const double withGeneric = largestWeight(kJson, 11.5, generic, "generic mouth depth, pitched", kFrownSmileUpper);
+	/* Measured (session 15): 0.014 (mouthSmile_L) with the own depth, 0.130 (mouthFrown_R) without. */
+	EXPECT_LE(withOwn, 0.05);
+	EXPECT_GE(withGeneric - withOwn, 0.08) << "the person's own mouth depth is what keeps the pitched mouth neutral";
 }
 
 class TurnedFromTheStart : public ::testing::TestWithParam<int>
