@@ -423,6 +423,8 @@ int analyze(int argc, char **argv)
 		       "time constant of that relaxation in frames (0: hold as long as the occlusion lasts, before session 6)");
 	app.add_flag("!--no-crosstalk", options.expression.crosstalk,
 		     "the key shapes' cross-talk into the other measurements is not subtracted (before session 9)");
+	app.add_flag("!--no-crosstalk-pitch", options.expression.crosstalkPitch,
+		     "the cross-talk model's pitched rows are not used (before session 15)");
 	app.add_option("--crosstalk-min-span", options.expression.crosstalkMinSpanFraction,
 		       "the smallest learned span of a cross-talk-corrected measurement, as a share of the prior's");
 	app.add_option("--frown-span-share", options.expression.frownSpanShare,

@@ -72,11 +72,29 @@ inline constexpr uint32_t kCrosstalkOtherSideMask = 1u << int(Measurement::Corne
 
 using CrosstalkRows = std::array<std::array<float, kCrosstalkSourceCount>, kMeasurementCount>;
 
-/** \brief A measurement's movement per unit of each source, facing the camera and turned by 25 deg either way. */
+/**
+ * \brief A measurement's movement per unit of each source, facing the camera, turned by 25 deg either way,
+ * and pitched by 15 deg either way (session 15: an open jaw moves the mouth corners against the inner lips
+ * by +0.03 looking up and -0.02 facing the camera, and read mouthFrown 0.8 looking up).
+ */
 struct CrosstalkModel {
 	CrosstalkRows facing{};
 	CrosstalkRows leftFar{};  /* yaw +25 deg: the subject's left side turned away */
 	CrosstalkRows rightFar{}; /* yaw -25 deg */
+	CrosstalkRows up{};       /* pitch +15 deg: looking up */
+	CrosstalkRows down{};     /* pitch -15 deg */
+};
+
+/**
+ * \brief Where the turned and the pitched rows blend in: each from 0 at its start to 1 at its full angle,
+ * linearly in |yaw| or |pitch|; the two rows' differences from the facing row add.
+ */
+struct CrosstalkRamp {
+	float yawStartDeg = 10.0f;
+	float yawFullDeg = 25.0f;
+	float pitchStartDeg = 5.0f;
+	float pitchFullDeg = 15.0f;
+	bool pitch = true; /* false: the pitched rows unused (before session 15) */
 };
 
 /** \brief The fitted population model. */
@@ -87,13 +105,13 @@ uint32_t crosstalkTargets(const CrosstalkModel &model) noexcept;
 
 /**
  * \brief The sources' predicted movement of measurement `i`: `sourceWeights` in [0, 1] in kCrosstalkSources
- * order; the turned rows blend in from |yaw| = startDeg to fullDeg.
+ * order, at the head's yaw and pitch (degrees), the rows blended by `ramp`.
  */
 float crosstalkPrediction(int i, const std::array<float, kCrosstalkSourceCount> &sourceWeights, float yawDeg,
-			  const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
+			  float pitchDeg, const CrosstalkModel &model, const CrosstalkRamp &ramp) noexcept;
 
 /** \brief Subtract crosstalkPrediction() from each measurement in `mask`. */
 void correctCrosstalk(Measurements *m, uint32_t mask, const std::array<float, kCrosstalkSourceCount> &sourceWeights,
-		      float yawDeg, const CrosstalkModel &model, float startDeg, float fullDeg) noexcept;
+		      float yawDeg, float pitchDeg, const CrosstalkModel &model, const CrosstalkRamp &ramp) noexcept;
 
 } /* namespace facekiosk::pipeline */

@@ -241,6 +241,12 @@ float ExpressionEstimator::farSideVisibility(float yawDeg) const noexcept
 	return 1.0f - std::clamp((std::fabs(yawDeg) - options_.farSideStartDeg) / span, 0.0f, 1.0f);
 }
 
+CrosstalkRamp ExpressionEstimator::crosstalkRamp() const noexcept
+{
+	return {options_.farSideStartDeg, options_.farSideFullDeg, options_.crosstalkPitchStartDeg,
+		options_.crosstalkPitchFullDeg, options_.crosstalkPitch};
+}
+
 void ExpressionEstimator::normalise(int i, float raw, bool held) noexcept
 {
 	if (held) {
@@ -398,13 +404,13 @@ void ExpressionEstimator::update(const Measurements &measured, float sampleWeigh
 		}
 	};
 	/* The brows' distance first, by the other sources; then the targets no source drives, by all nine. */
+	const CrosstalkRamp ramp = crosstalkRamp();
 	Measurements corrected = m;
 	for (const uint32_t pass : {later & kCrosstalkSecondStageMask, later & ~kCrosstalkSecondStageMask}) {
 		if (pass == 0)
 			continue;
 		weigh(kAllMeasurements & ~pass); /* the brows' distance is not weighed yet in its own pass */
-		correctCrosstalk(&corrected, pass, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
-				 options_.farSideFullDeg);
+		correctCrosstalk(&corrected, pass, sources, yawDeg, pitchDeg, crosstalkModel(), ramp);
 		for (int i = 0; i < kMeasurementCount; ++i) {
 			if ((pass >> i & 1u) == 0)
 				continue;
@@ -423,8 +429,7 @@ void ExpressionEstimator::update(const Measurements &measured, float sampleWeigh
 		if (options_.crosstalk && d.side > 0 && (kCrosstalkOtherSideMask >> int(d.measurement) & 1u) != 0 &&
 		    !held(int(d.measurement))) {
 			const int i = int(d.measurement);
-			const float predicted = crosstalkPrediction(i, sources, yawDeg, crosstalkModel(), options_.farSideStartDeg,
-								    options_.farSideFullDeg);
+			const float predicted = crosstalkPrediction(i, sources, yawDeg, pitchDeg, crosstalkModel(), ramp);
 			/* Only a predicted frown is taken away: the model's small movements towards the smile side
 			 * would otherwise read as a frown wherever the dead zone had kept the corner at rest. The
 			 * deviation, not the weight: a frown beyond the range with the jaw open still reads. */

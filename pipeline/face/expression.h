@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "pipeline/blendshapes.h"
+#include "pipeline/face/crosstalk.h"
 #include "pipeline/face/measurements.h"
 #include "pipeline/face/sample_set.h"
 
@@ -131,8 +132,13 @@ struct ExpressionOptions {
 	float occlusionRelaxFrames = 6.0f; /* time constant, 0.2 s at 30 fps */
 	/* Subtract the key shapes' predicted movement from the other measurements (crosstalk.h; session 9: a
 	 * blink read noseSneer 1.0, a smile mouthUpperUp 1.0). The turned rows blend in over the far-side
-	 * ramp (farSideStartDeg .. farSideFullDeg). false: the weights before session 9. */
+	 * ramp (farSideStartDeg .. farSideFullDeg), the pitched rows over crosstalkPitchStartDeg ..
+	 * crosstalkPitchFullDeg of |pitch| (crosstalkPitch false: not at all, before session 15). false: the
+	 * weights before session 9. */
 	bool crosstalk = true;
+	bool crosstalkPitch = true;
+	float crosstalkPitchStartDeg = 5.0f;
+	float crosstalkPitchFullDeg = 15.0f;
 	float crosstalkMinSpanFraction = 1.0f; /* minSpanFraction for the measurements it corrects */
 	float frownSpanShare = 0.0f;           /* the corners' frown side's share of that (0: minSpanFraction) */
 	bool crosstalkAfterLearning = true;    /* correct in proportion to how far the person's own ranges count */
@@ -168,6 +174,7 @@ public:
 		    bool yawFromDepth = true, float pitchDeg = 0.0f) noexcept;
 	/** \brief The far side's visibility in [0, 1] at this yaw (1: frontal). */
 	float farSideVisibility(float yawDeg) const noexcept;
+	CrosstalkRamp crosstalkRamp() const noexcept;
 	const BlendshapeWeights &weights() const { return weights_; }
 	/** \brief The signed normalised value of each measurement in [-1, 1] from the last update. */
 	const std::array<float, kMeasurementCount> &normalised() const { return normalised_; }

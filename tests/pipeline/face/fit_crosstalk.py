@@ -4,12 +4,14 @@
 
 usage: fit_crosstalk.py --out pipeline/face/crosstalk_model.inc  TRUTH MEAS WEIGHTS [TRUTH MEAS WEIGHTS ...]
 
-Each triple is one calibration render (tests/scenarios/calibration/cal_crosstalk_*.json): its truth.csv,
+Each triple is one calibration render (tests/scenarios/calibration/cal_crosstalk_*.json: the turned ones
+cal_crosstalk_{a,b,c,d}, the pitched ones cal_crosstalk_pitch_{a,b,c,d}): its truth.csv,
 `facekiosk analyze --measurements` (the raw measurements after the pose-bias correction, which is what the
 expression estimator sees) and the analysed weights CSV (for the estimated yaw). For each measurement that no
 key shape drives, for the mouth corners (the frown) and the eyelids (eyeWide), and for the brows' distance
-(the second stage), in each of three pose bins of the estimated yaw (facing: |yaw| < 8 deg; left far: yaw
-> 18; right far: yaw < -18), a least-squares fit of
+(the second stage), in each of five pose bins of the estimated yaw and the scenario's pitch (facing: |yaw| < 8
+deg and |pitch| < 1; left far: yaw > 18; right far: yaw < -18; up: pitch > 9 and down: pitch < -9, both with
+|yaw| < 8), a least-squares fit of
 
     measurement = intercept(recording) + sum_k c_k * truth_k + sum_j d_j * truth_j
 
@@ -42,18 +44,25 @@ SECOND_STAGE = {"browEyeL", "browEyeR"}
 FIRST_STAGE_SHAPES = {"jawOpen", "eyeBlink_L", "eyeBlink_R", "mouthSmile_L", "mouthSmile_R"}  # not browInnerUp
 
 NOT_SHAPES = {"frame", "timestamp_us", "person", "selected", "tx", "ty", "tz", "yaw", "pitch", "roll", "degraded"}
-BINS = {"facing": lambda y: abs(y) < 8.0, "leftFar": lambda y: y > 18.0, "rightFar": lambda y: y < -18.0}
+# Pose bins in crosstalk.h's CrosstalkModel order (its rows blend between them): of the estimated yaw, and of
+# the scenario's pitch (the estimated pitch of a face carries the pose anchor's bias for its shape, up to 5 deg
+# on these faces, and would move a face's frames between the bins).
+BINS = {"facing": lambda y, p: abs(y) < 8.0 and abs(p) < 1.0,
+        "leftFar": lambda y, p: y > 18.0,
+        "rightFar": lambda y, p: y < -18.0,
+        "up": lambda y, p: abs(y) < 8.0 and p > 9.0,
+        "down": lambda y, p: abs(y) < 8.0 and p < -9.0}
 
 
 def load(truth_path, meas_path, weights_path, fps=30.0):
     truth = {(r["frame"], r["person"]): r for r in csv.DictReader(open(truth_path))}
-    yaw = {(r["frame"], r["person"]): float(r["yaw"]) for r in csv.DictReader(open(weights_path))}
+    pose = {(r["frame"], r["person"]): (float(r["yaw"]),) for r in csv.DictReader(open(weights_path))}
     rows = []
     for r in csv.DictReader(open(meas_path)):
         key = (r["frame"], r["person"])
-        if r["face_found"] != "1" or key not in truth or key not in yaw or int(r["frame"]) < fps:
+        if r["face_found"] != "1" or key not in truth or key not in pose or int(r["frame"]) < fps:
             continue
-        rows.append((yaw[key], truth[key], {m: float(r[m]) for m in MEASUREMENTS}))
+        rows.append(((pose[key][0], float(truth[key]["pitch"])), truth[key], {m: float(r[m]) for m in MEASUREMENTS}))
     return rows
 
 
@@ -71,13 +80,17 @@ def main():
                      if c not in NOT_SHAPES and c not in KEY and abs(float(t[c])) > 1e-6})
     model = {}
     for name, inside in BINS.items():
-        data = [(ri, t, m) for ri, rec in enumerate(recordings) for y, t, m in rec if inside(y)]
-        # Columns: one intercept per recording, the key shapes, the other shapes that move in this bin.
+        data = [(ri, t, m) for ri, rec in enumerate(recordings) for (y, p), t, m in rec if inside(y, p)]
+        if not data:
+            raise SystemExit(f"no frames in the {name} pose bin: the renders must hold that pose "
+                             "(tests/scenarios/calibration/cal_crosstalk_*.json)")
+        # Columns: one intercept per recording in this bin, the key shapes, the other shapes that move in it.
+        present = sorted({ri for ri, _, _ in data})
         moving = [c for c in others if any(abs(float(t[c])) > 1e-6 for _, t, _ in data)]
-        cols = len(recordings) + len(KEY) + len(moving)
+        cols = len(present) + len(KEY) + len(moving)
         x = []
         for ri, t, _ in data:
-            row = [1.0 if ri == r else 0.0 for r in range(len(recordings))]
+            row = [1.0 if ri == r else 0.0 for r in present]
             row += [float(t[k]) for k in KEY] + [float(t[c]) for c in moving]
             x.append(row)
         xtx = [[sum(r[a] * r[b] for r in x) + (1e-9 if a == b else 0.0) for b in range(cols)] for a in range(cols)]
@@ -87,7 +100,7 @@ def main():
                 continue
             y = [m[meas] for _, _, m in data]
             coef = solve(xtx, [sum(r[a] * v for r, v in zip(x, y)) for a in range(cols)])
-            c = coef[len(recordings):len(recordings) + len(KEY)]
+            c = coef[len(present):len(present) + len(KEY)]
             if meas in OTHER_SIDE:  # a real frown comes with browDown: only the listed sources
                 c = [v if KEY[k] in OTHER_SIDE[meas] else 0.0 for k, v in enumerate(c)]
             if meas in SECOND_STAGE:  # the near brow of a turned face only
@@ -95,7 +108,7 @@ def main():
                 c = [v if KEY[k] in FIRST_STAGE_SHAPES and near else 0.0 for k, v in enumerate(c)]
             rows[meas] = c
         model[name] = rows
-        print(f"{name}: {len(data)} frames, other shapes {', '.join(moving) or 'none'}")
+        print(f"{name}: {len(data)} frames of {len(present)} recordings, other shapes {', '.join(moving) or 'none'}")
         print(f"  {'':12s}" + "".join(f"{k[:11]:>12s}" for k in KEY))
         for meas, c in rows.items():
             print(f"  {meas:12s}" + "".join(f"{v:12.4f}" for v in c))

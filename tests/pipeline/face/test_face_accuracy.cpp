@@ -237,7 +237,7 @@ static double largestWeight(const char *json, double scoreFromS, const FacePipel
 		for (float e : c.estimate)
 			if (e > most)
 				most = e, which = c.name;
-	std::printf("%s: the turned neutral face's largest mouth weight %.3f (%s) over %d frames\n", label, most, which,
+	std::printf("%s: the largest of the channels' weights %.3f (%s) over %d scored frames\n", label, most, which,
 		    r.scored);
 	return most;
 }
@@ -318,6 +318,24 @@ TEST(FaceAccuracy, TheOwnMouthDepthKeepsAPitchedNeutralFaceFromFrowning)
 	/* Measured (session 15): 0.014 (mouthSmile_L) with the own depth, 0.130 (mouthFrown_R) without. */
 	EXPECT_LE(withOwn, 0.05);
 	EXPECT_GE(withGeneric - withOwn, 0.08) << "the person's own mouth depth is what keeps the pitched mouth neutral";
+}
+
+/* An open jaw looking up by 15 deg moves the mouth corners down against the inner lips, where facing the
+ * camera it does not: head_pose.json's jaw at +15 deg read mouthFrown_L 0.80. The cross-talk model's pitched
+ * rows (ExpressionOptions::crosstalkPitch, session 15) take it away. */
+TEST(FaceAccuracy, AnOpenJawLookingUpIsNotAFrown)
+{
+	constexpr const char *kJson = R"({"seed": 14, "duration_s": 14.0, "fps": 15, "people": [{"id": 1, "identity": 0.0,
+	"keyframes": [{"t": 0, "pose": {"x": 0.0, "y": 0.0, "z": 0.9, "yaw": 0, "pitch": 0, "roll": 0}, "weights": {"jawOpen": 0}},
+	{"t": 10.5, "pose": {"pitch": 0}}, {"t": 11.5, "pose": {"pitch": 15}}, {"t": 12.0, "weights": {"jawOpen": 0}},
+	{"t": 12.5, "weights": {"jawOpen": 1}}, {"t": 13.0, "weights": {"jawOpen": 1}}, {"t": 13.5, "weights": {"jawOpen": 0}}]}]})";
+	const std::vector<const char *> frowns = {"mouthFrown_L", "mouthFrown_R"};
+	FacePipelineOptions pitched, unpitched;
+	unpitched.expression.crosstalkPitch = false;
+	const double with = largestWeight(kJson, 11.5, pitched, "pitched cross-talk rows", frowns);
+	const double without = largestWeight(kJson, 11.5, unpitched, "no pitched rows", frowns);
+	EXPECT_LE(with, 0.15);
+	EXPECT_GE(without - with, 0.3) << "the pitched rows are what keep the jaw from frowning";
 }
 
 class TurnedFromTheStart : public ::testing::TestWithParam<int>

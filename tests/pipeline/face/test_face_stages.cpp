@@ -680,6 +680,7 @@ struct CrosstalkProbe {
 	const char *targetShape;
 	float movement; /* the model's coefficients for the sources, summed */
 	float yawDeg;
+	float pitchDeg = 0.0f;
 };
 
 struct CrosstalkReading {
@@ -713,21 +714,21 @@ CrosstalkReading readCrosstalk(const CrosstalkProbe &p, bool crosstalk)
 		return f;
 	};
 	for (int i = 0; i < 400; ++i) /* 13 s, the source a fifth of the time */
-		e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+		e.update(frame(i % 30 < 6 ? 1.0f : 0.0f, 0.0f), 0.9f, 0u, p.yawDeg, true, p.pitchDeg);
 	const auto &w = e.weights();
 	const size_t t = *blendshapeIndex(p.targetShape);
 	CrosstalkReading out;
 	for (int i = 0; i < 6; ++i)
-		e.update(frame(1.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+		e.update(frame(1.0f, 0.0f), 0.9f, 0u, p.yawDeg, true, p.pitchDeg);
 	out.source = 1.0f;
 	for (const char *shape : p.sourceShapes)
 		out.source = std::min(out.source, w[*blendshapeIndex(shape)]);
 	out.sourceAlone = w[t];
 	for (int i = 0; i < 6; ++i)
-		e.update(frame(1.0f, 1.0f), 0.9f, 0u, p.yawDeg);
+		e.update(frame(1.0f, 1.0f), 0.9f, 0u, p.yawDeg, true, p.pitchDeg);
 	out.targetWithSource = w[t];
 	for (int i = 0; i < 10; ++i)
-		e.update(frame(0.0f, 0.0f), 0.9f, 0u, p.yawDeg);
+		e.update(frame(0.0f, 0.0f), 0.9f, 0u, p.yawDeg, true, p.pitchDeg);
 	out.targetAfter = w[t];
 	return out;
 }
@@ -735,6 +736,8 @@ CrosstalkReading readCrosstalk(const CrosstalkProbe &p, bool crosstalk)
 void expectExplainedAway(const CrosstalkProbe &p, float correctedMax, float uncorrectedMin, float realMin)
 {
 	const CrosstalkReading on = readCrosstalk(p, true), off = readCrosstalk(p, false);
+	std::printf("%s from %s: %.3f corrected, %.3f uncorrected; with the shape itself %.3f, after %.3f\n", p.targetShape,
+		    p.sourceShapes.front(), on.sourceAlone, off.sourceAlone, on.targetWithSource, on.targetAfter);
 	EXPECT_GT(on.source, 0.8f) << "every source reads";
 	EXPECT_LT(on.sourceAlone, correctedMax) << p.targetShape << " read from " << p.sourceShapes.front();
 	EXPECT_GT(off.sourceAlone, uncorrectedMin) << "without the correction: the probe must show the cross-talk";
@@ -762,6 +765,17 @@ TEST(Expression, AnOpenJawAtYawIsNotAFrownButAFrownIs)
 	const float drop = crosstalkModel().leftFar[size_t(Measurement::CornerL)][0]; /* per unit of jawOpen */
 	ASSERT_GT(drop, 0.05f) << "the model no longer says an open jaw moves the far corner";
 	expectExplainedAway({{"jawOpen"}, Measurement::CornerL, "mouthFrown_L", drop, 25.0f}, 0.15f, 0.5f, 0.6f);
+}
+
+/* Looking up by 15 deg an open jaw moves the corners down against the inner lips (+0.03 where facing the
+ * camera it moves them up by 0.02), and head_pose.json's jaw at +15 deg read mouthFrown_L 0.80: the pitched
+ * rows of the model take it away as the turned ones do (docs/ACCURACY.md, "Session 15 result"). */
+TEST(Expression, AnOpenJawLookingUpIsNotAFrownButAFrownIs)
+{
+	const float drop = crosstalkModel().up[size_t(Measurement::CornerL)][0]; /* per unit of jawOpen */
+	ASSERT_GT(drop, 0.03f) << "the model no longer says an open jaw moves the corner looking up";
+	EXPECT_LT(crosstalkModel().facing[size_t(Measurement::CornerL)][0], 0.01f) << "facing the camera it does not";
+	expectExplainedAway({{"jawOpen"}, Measurement::CornerL, "mouthFrown_L", drop, 0.0f, 15.0f}, 0.15f, 0.3f, 0.6f);
 }
 
 /* The near brow of a face turned by 25 deg came closer to its reference under every open jaw, blink and
