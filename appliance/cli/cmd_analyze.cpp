@@ -559,6 +559,10 @@ int analyze(int argc, char **argv)
 		       "brows: the same for the far brow of a turned face alone");
 	app.add_option("--brow-near-eye-corner-weight", options.definitions.browNearEyeCornerWeight,
 		       "brows: on a turned face this share of the near brow's sideways reference comes from the inner eye corners, not p27 (0: p27, before session 14)");
+	app.add_option("--half-width-turn-start", options.definitions.halfWidthTurnStartDegS,
+		       "half widths: the head-frame midline blends in from this rate of turn, deg/s (with --half-width-turn-full 0: off, before session 15)");
+	app.add_option("--half-width-turn-full", options.definitions.halfWidthTurnFullDegS,
+		       "half widths: ... to the full head-frame midline at this rate of turn, deg/s");
 	app.add_option("--upper-lip-head-weight", options.definitions.upperLipHeadWeight,
 		       "upper lip: on a turned face this share of p33 as its reference is replaced by the head frame (0: before session 6)");
 	app.add_flag("!--half-width-from-p33", options.definitions.halfWidthFromHead,

@@ -65,6 +65,10 @@ struct Track {
 	MouthState mouth; /* how far the corners were moved to the lip colour's end, and the yaw's weight */
 	std::array<Eigen::Vector2f, 2> lipOffsetPx{}; /* corners 54, 48: the refined points' mean displacement from dlib's */
 	std::array<int, 2> lipOffsetFrames{};
+	/* The head's rate of turn (MouthState::turnWeight): the last frame's yaw and time, and the rate's EMA. */
+	float lastYawDeg = 0.0f;
+	int64_t lastYawUs = -1; /* -1: no frame yet */
+	float yawRateDegS = 0.0f;
 	LidOffsets lidOffsets; /* the upper lids' edge against dlib's points, this person's mean */
 	/* The brow points' head-frame positions, averaged over the person's first frames lifted with depth
 	 * (FacePipelineOptions::browAnchor). */
@@ -301,6 +305,8 @@ struct FacePipeline::Impl {
 			t.pnpValid = false;
 			t.lm.valid = false;
 			t.lipOffsetFrames = {0, 0};
+			t.lastYawUs = -1;
+			t.yawRateDegS = 0.0f;
 			t.lidOffsets = LidOffsets{};
 			t.browHeadFrames = 0;
 			t.personHeadFrames = 0;
@@ -722,8 +728,21 @@ void FacePipeline::Impl::refineMouth(Track &t) noexcept
 	}
 	const float yaw = headYawDeg(t);
 	t.mouth.yawWeight = lipFarWeight(options.lips, yaw);
-	/* Only with a depth pose: the far brow's head-frame reference relies on the ICP (browFarHeadWeight). */
+	/* How fast the head turns, from the reported yaw between frames (halved each frame: a one-frame pose
+	 * jitter of 0.3 deg at 30 fps is 9 deg/s). */
+	const int64_t now = ctx.frame->timestampUs;
+	if (t.lastYawUs >= 0 && now > t.lastYawUs) {
+		const float degS = std::fabs(yaw - t.lastYawDeg) / (1e-6f * float(now - t.lastYawUs));
+		t.yawRateDegS += 0.5f * (degS - t.yawRateDegS);
+	}
+	t.lastYawDeg = yaw;
+	t.lastYawUs = now;
+	/* Only with a depth pose: the far brow's head-frame reference relies on the ICP (browFarHeadWeight), and
+	 * PnP's yaw on the real clips changes by a median 4-8 deg/s between frames (13-22 at p90), so its rate of
+	 * turn would pass the half widths' start on most frames (MeasurementDefinitions::halfWidthTurnStartDegS). */
 	const bool depthPose = ctx.depth && t.poseValid;
+	const float start = options.definitions.halfWidthTurnStartDegS, full = options.definitions.halfWidthTurnFullDegS;
+	t.mouth.turnWeight = depthPose && full > start ? std::clamp((t.yawRateDegS - start) / (full - start), 0.0f, 1.0f) : 0.0f;
 	t.mouth.farSide = !depthPose ? 0 : yaw > 0.0f ? 1 : yaw < 0.0f ? -1 : 0;
 }
 

@@ -1,5 +1,7 @@
 #include "pipeline/face/measurements.h"
 
+#include <algorithm>
+
 #include "pipeline/face/generic_face.h"
 
 namespace facekiosk::pipeline {
@@ -95,7 +97,10 @@ bool computeMeasurements(const Landmarks &lm, Measurements *out, float normalise
 	};
 	set(Measurement::CornerL, cornerRef(mouth.refinedWeight[0]) - P(54).y());
 	set(Measurement::CornerR, cornerRef(mouth.refinedWeight[1]) - P(48).y());
-	const float midX = defs.halfWidthFromHead ? P(33).x() + head * (own[33].x() - P(33).x()) : P(33).x();
+	/* Also while the head turns (MeasurementDefinitions::halfWidthTurnStartDegS); not mouthShiftX, whose
+	 * pose-bias row and prior belong to p33 (with the head frame during turns it read mouthRight 0.65). */
+	const float midHead = std::max(head, mouth.turnWeight);
+	const float midX = defs.halfWidthFromHead ? P(33).x() + midHead * (own[33].x() - P(33).x()) : P(33).x();
 	set(Measurement::HalfWidthL, P(54).x() - midX);
 	set(Measurement::HalfWidthR, midX - P(48).x());
 	set(Measurement::MouthShiftX, 0.5f * (P(48).x() + P(54).x()) - P(33).x());

@@ -117,6 +117,13 @@ struct MeasurementDefinitions {
 	 * (docs/ACCURACY.md, "Session 14"). The corners still carry the turned face's lift offset, which a
 	 * fixed place would read as a frown. */
 	float browNearEyeCornerWeight = 1.0f;
+	/* The half widths' head-frame midline also while the head turns, blended in from this rate of turn to
+	 * the full one (MouthState::turnWeight; the larger of it and yawWeight counts). During head_pose.json's
+	 * turns at 25 deg/s dlib's p33 sat off the mouth's middle even at 0 deg of yaw (halfWidthL 0.77-0.80,
+	 * halfWidthR 0.69-0.72, against 0.70 each facing the camera still) and the neutral face read mouthStretch_L
+	 * 0.34 (docs/ACCURACY.md, "Session 15 result"). Both 0: off, before session 15. */
+	float halfWidthTurnStartDegS = 10.0f;
+	float halfWidthTurnFullDegS = 20.0f;
 };
 
 /** \brief Per frame: how the mouth corners were found and how far the head is turned. */
@@ -124,6 +131,7 @@ struct MouthState {
 	std::array<float, 2> refinedWeight{}; /* how far corners 54 (L) and 48 (R) were moved to their image refinement */
 	float yawWeight = 0.0f;                /* 0 facing the camera .. 1 turned by 25 deg or more (lipFarWeight()) */
 	int farSide = 0;                       /* +1: the subject's left is farther from the camera, -1: the right; 0: facing, or no depth pose */
+	float turnWeight = 0.0f;               /* 0 still .. 1 turning at MeasurementDefinitions::halfWidthTurnFullDegS or faster */
 };
 
 /**

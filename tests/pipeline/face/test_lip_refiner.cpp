@@ -318,3 +318,27 @@ TEST(MouthMeasurements, HeadFrameCornersIgnoreDlibsLipLineOnATurnedFace)
 	EXPECT_NEAR(measure(noseAside, Measurement::HalfWidthL, facing) - measure(neutral, Measurement::HalfWidthL, facing),
 		    -0.002f / ied, 1e-4f);
 }
+
+/* While the head turns (MouthState::turnWeight, session 15) the half widths take the head frame's midline as
+ * on a turned face: dlib's p33 lags the mouth during a fast turn even facing the camera. mouthShiftX keeps p33. */
+TEST(MouthMeasurements, ATurningHeadsHalfWidthsIgnoreDlibsNoseBase)
+{
+	const Landmarks neutral = genericLandmarks();
+	const float ied = innerEyeDistanceM(neutral);
+	Landmarks noseAside = neutral;
+	noseAside.headM[33].x() += 0.002f;
+	MouthState still{}, turning{}, half{};
+	turning.turnWeight = 1.0f;
+	half.turnWeight = 0.5f;
+	auto moved = [&](Measurement k, const MouthState &s) { return measure(noseAside, k, s) - measure(neutral, k, s); };
+	EXPECT_NEAR(moved(Measurement::HalfWidthL, still), -0.002f / ied, 1e-4f);
+	EXPECT_NEAR(moved(Measurement::HalfWidthL, turning), 0.0f, 1e-5f);
+	EXPECT_NEAR(moved(Measurement::HalfWidthR, turning), 0.0f, 1e-5f);
+	EXPECT_NEAR(moved(Measurement::HalfWidthL, half), -0.001f / ied, 1e-4f);
+	EXPECT_NEAR(moved(Measurement::MouthShiftX, turning), -0.002f / ied, 1e-4f);
+	/* The larger of the turn and the yaw counts. */
+	MouthState turnedSlowly{};
+	turnedSlowly.yawWeight = 1.0f;
+	turnedSlowly.turnWeight = 0.2f;
+	EXPECT_NEAR(moved(Measurement::HalfWidthL, turnedSlowly), 0.0f, 1e-5f);
+}
