@@ -560,7 +560,7 @@ int analyze(int argc, char **argv)
 	app.add_option("--brow-near-eye-corner-weight", options.definitions.browNearEyeCornerWeight,
 		       "brows: on a turned face this share of the near brow's sideways reference comes from the inner eye corners, not p27 (0: p27, before session 14)");
 	app.add_option("--half-width-turn-start", options.definitions.halfWidthTurnStartDegS,
-		       "half widths: the head-frame midline blends in from this rate of turn, deg/s (with --half-width-turn-full 0: off, before session 15)");
+		       "half widths: the head-frame midline blends in from this rate of turn, deg/s (a full rate at or below it: off, before session 15)");
 	app.add_option("--half-width-turn-full", options.definitions.halfWidthTurnFullDegS,
 		       "half widths: ... to the full head-frame midline at this rate of turn, deg/s");
 	app.add_option("--upper-lip-head-weight", options.definitions.upperLipHeadWeight,

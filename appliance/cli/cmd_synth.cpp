@@ -35,7 +35,7 @@ std::unique_ptr<pl::IctFaceKit> loadHead(pl::HeadSource source, const std::files
 		return pl::loadIctFaceKit(archive);
 	}
 	/* Said even with --quiet: a render of the wrong head scores as a pipeline fault (a scenario meant for
-	 * ICT-FaceKit, run from another directory, read a 30 mm pose error and closed eyes). */
+	 * ICT-FaceKit, run from another directory, read a 31 mm pose error and closed eyes). */
 	if (source == pl::HeadSource::Auto)
 		std::fprintf(stderr, "facekiosk synth: no ICT-FaceKit at %s: rendering the procedural head "
 				     "(--shared-dir or $FACEKIOSK_SHARED_DIR picks the data, --head procedural silences this)\n",

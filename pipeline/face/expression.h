@@ -174,7 +174,6 @@ public:
 		    bool yawFromDepth = true, float pitchDeg = 0.0f) noexcept;
 	/** \brief The far side's visibility in [0, 1] at this yaw (1: frontal). */
 	float farSideVisibility(float yawDeg) const noexcept;
-	CrosstalkRamp crosstalkRamp() const noexcept;
 	const BlendshapeWeights &weights() const { return weights_; }
 	/** \brief The signed normalised value of each measurement in [-1, 1] from the last update. */
 	const std::array<float, kMeasurementCount> &normalised() const { return normalised_; }
@@ -185,6 +184,8 @@ public:
 	const SampleSet &sampleSet(Measurement m) const { return sets_[size_t(m)]; }
 
 private:
+	/* The options' blend of the cross-talk model's turned and pitched rows. */
+	CrosstalkRamp crosstalkRamp() const noexcept;
 	void estimateRanges() noexcept;
 	/* raw_ into weights_: the fixed EMA or the One Euro filter (ExpressionOptions). */
 	void filterWeights() noexcept;

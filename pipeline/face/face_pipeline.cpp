@@ -728,8 +728,9 @@ void FacePipeline::Impl::refineMouth(Track &t) noexcept
 	}
 	const float yaw = headYawDeg(t);
 	t.mouth.yawWeight = lipFarWeight(options.lips, yaw);
-	/* How fast the head turns, from the reported yaw between frames (halved each frame: a one-frame pose
-	 * jitter of 0.3 deg at 30 fps is 9 deg/s). */
+	/* How fast the head turns, from the reported yaw between frames, halved into an EMA each frame: on
+	 * expressions.json's still face the ICP's yaw steps by 0.05 deg (median) and 0.32 deg (p99) between
+	 * frames, 9.5 deg/s at p99, under the half widths' start. */
 	const int64_t now = ctx.frame->timestampUs;
 	if (t.lastYawUs >= 0 && now > t.lastYawUs) {
 		const float degS = std::fabs(yaw - t.lastYawDeg) / (1e-6f * float(now - t.lastYawUs));

@@ -120,8 +120,8 @@ struct MeasurementDefinitions {
 	/* The half widths' head-frame midline also while the head turns, blended in from this rate of turn to
 	 * the full one (MouthState::turnWeight; the larger of it and yawWeight counts). During head_pose.json's
 	 * turns at 25 deg/s dlib's p33 sat off the mouth's middle even at 0 deg of yaw (halfWidthL 0.77-0.80,
-	 * halfWidthR 0.69-0.72, against 0.70 each facing the camera still) and the neutral face read mouthStretch_L
-	 * 0.34 (docs/ACCURACY.md, "Session 15 result"). Both 0: off, before session 15. */
+	 * halfWidthR 0.69-0.72, against 0.70 / 0.67 facing the camera still) and the neutral face read
+	 * mouthStretch_L 0.34 (docs/ACCURACY.md, "Session 15 result"). Full <= start: off, before session 15. */
 	float halfWidthTurnStartDegS = 10.0f;
 	float halfWidthTurnFullDegS = 20.0f;
 };

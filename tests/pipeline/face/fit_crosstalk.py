@@ -56,13 +56,13 @@ BINS = {"facing": lambda y, p: abs(y) < 8.0 and abs(p) < 1.0,
 
 def load(truth_path, meas_path, weights_path, fps=30.0):
     truth = {(r["frame"], r["person"]): r for r in csv.DictReader(open(truth_path))}
-    pose = {(r["frame"], r["person"]): (float(r["yaw"]),) for r in csv.DictReader(open(weights_path))}
+    yaw = {(r["frame"], r["person"]): float(r["yaw"]) for r in csv.DictReader(open(weights_path))}
     rows = []
     for r in csv.DictReader(open(meas_path)):
         key = (r["frame"], r["person"])
-        if r["face_found"] != "1" or key not in truth or key not in pose or int(r["frame"]) < fps:
+        if r["face_found"] != "1" or key not in truth or key not in yaw or int(r["frame"]) < fps:
             continue
-        rows.append(((pose[key][0], float(truth[key]["pitch"])), truth[key], {m: float(r[m]) for m in MEASUREMENTS}))
+        rows.append(((yaw[key], float(truth[key]["pitch"])), truth[key], {m: float(r[m]) for m in MEASUREMENTS}))
     return rows
 
 
